@@ -1,0 +1,489 @@
+"""The HRP-2-like humanoid: model loading, name lists, limits, wrist F/T and balance quantities.
+
+The model files live in ``latr/robot/model/`` (``hrp2_like.xml`` is the robot, the ``scene_*.xml``
+files include it); their dimensions and sources are documented in ``docs/robot.md``. The names
+that the rest of the project relies on are listed in :mod:`latr.robot.types`.
+
+All functions take a ``mujoco.MjModel`` and, where state is needed, an ``mujoco.MjData`` on which
+at least ``mj_forward`` (or ``mj_step``) has run. Nothing here writes into ``data``.
+"""
+
+from __future__ import annotations
+
+import re
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from latr.robot.types import FEET, HANDS
+
+MODEL_DIR = Path(str(resources.files("latr.robot") / "model"))
+"""Folder of the MuJoCo model files."""
+
+SCENES: dict[str, str] = {
+    "workbench": "scene_workbench.xml",
+    "humanoid": "scene_humanoid.xml",
+}
+"""Scene name -> model file: ``workbench`` = robot + bench + wooden bar + hacksaw held by welds,
+``humanoid`` = the robot alone on a floor."""
+
+RLEG_JOINTS = (
+    "r_hip_yaw",
+    "r_hip_roll",
+    "r_hip_pitch",
+    "r_knee",
+    "r_ankle_pitch",
+    "r_ankle_roll",
+)
+LLEG_JOINTS = tuple("l" + name[1:] for name in RLEG_JOINTS)
+LEG_JOINTS = RLEG_JOINTS + LLEG_JOINTS
+CHEST_JOINTS = ("chest_yaw", "chest_pitch")
+HEAD_JOINTS = ("head_yaw", "head_pitch")
+RARM_JOINTS = (
+    "r_shoulder_pitch",
+    "r_shoulder_roll",
+    "r_shoulder_yaw",
+    "r_elbow",
+    "r_wrist_yaw",
+    "r_wrist_pitch",
+)
+LARM_JOINTS = tuple("l" + name[1:] for name in RARM_JOINTS)
+ARM_JOINTS = RARM_JOINTS + LARM_JOINTS
+GRIPPER_JOINTS = ("r_gripper", "l_gripper")
+JOINT_NAMES = LEG_JOINTS + CHEST_JOINTS + HEAD_JOINTS + RARM_JOINTS + ("r_gripper",) + LARM_JOINTS
+JOINT_NAMES += ("l_gripper",)
+"""The 30 actuated joints in model order (HRP-2: 6 per leg, 2 chest, 2 head, 6+1 per arm)."""
+
+IK_JOINTS = LEG_JOINTS + CHEST_JOINTS + ARM_JOINTS
+"""Joints the real-time controller moves (head and grippers are held at their plan values)."""
+
+WRIST_SENSORS = {
+    "rhand_tool": ("rwrist_force", "rwrist_torque"),
+    "lhand_tool": ("lwrist_force", "lwrist_torque"),
+}
+ANKLE_SENSORS = {
+    "rfoot_sole": ("rankle_force", "rankle_torque"),
+    "lfoot_sole": ("lankle_force", "lankle_torque"),
+}
+HAND_BODIES = {"rhand_tool": "rhand", "lhand_tool": "lhand"}
+SOLE_GEOMS = {"rfoot_sole": "rsole", "lfoot_sole": "lsole"}
+TOOL_BODY = "tool"
+TOOL_GRIPS = {"rhand_tool": "tool_grip_r", "lhand_tool": "tool_grip_l"}
+GRIP_WELDS = ("grip_r", "grip_l")
+ROBOT_ROOT_BODY = "waist"
+GRAVITY = 9.81
+"""Magnitude of gravity used by the scenes [m/s^2]."""
+
+
+def scene_path(scene: str = "workbench") -> Path:
+    """Path of a scene's model file.
+
+    Args:
+        scene: one of :data:`SCENES`.
+
+    Raises:
+        ValueError: unknown scene (the message lists the valid names).
+    """
+    if scene not in SCENES:
+        raise ValueError(f"unknown scene {scene!r}; valid scenes: {sorted(SCENES)}")
+    return MODEL_DIR / SCENES[scene]
+
+
+def load_model(scene: str = "workbench") -> mujoco.MjModel:
+    """Load a scene of the HRP-2-like humanoid.
+
+    Args:
+        scene: ``"workbench"`` (robot holding the hacksaw over the wooden bar, keyframe ``stand``)
+            or ``"humanoid"`` (robot alone on the floor, keyframe ``stand``).
+
+    Returns:
+        The compiled model.
+    """
+    return mujoco.MjModel.from_xml_path(str(scene_path(scene)))
+
+
+def joint_ids(model: mujoco.MjModel, names: tuple[str, ...] = JOINT_NAMES) -> np.ndarray:
+    """Joint ids of ``names`` ``[n]``."""
+    return np.array([model.joint(n).id for n in names], dtype=int)
+
+
+def qpos_indices(model: mujoco.MjModel, names: tuple[str, ...] = JOINT_NAMES) -> np.ndarray:
+    """Addresses of the hinge joints ``names`` in ``qpos`` ``[n]``."""
+    return model.jnt_qposadr[joint_ids(model, names)].copy()
+
+
+def dof_indices(model: mujoco.MjModel, names: tuple[str, ...] = JOINT_NAMES) -> np.ndarray:
+    """Addresses of the hinge joints ``names`` in ``qvel`` ``[n]``."""
+    return model.jnt_dofadr[joint_ids(model, names)].copy()
+
+
+def actuator_ids(model: mujoco.MjModel, names: tuple[str, ...] = JOINT_NAMES) -> np.ndarray:
+    """Ids of the position actuators of joints ``names`` (actuators are named like joints)."""
+    return np.array([model.actuator(n).id for n in names], dtype=int)
+
+
+def torque_limits(model: mujoco.MjModel, names: tuple[str, ...] = JOINT_NAMES) -> np.ndarray:
+    """Motor torque limits of joints ``names`` ``[n]`` [N m] (the actuators' ``forcerange``)."""
+    ids = actuator_ids(model, names)
+    return np.abs(model.actuator_forcerange[ids]).max(axis=1).copy()
+
+
+def joint_limits(
+    model: mujoco.MjModel, names: tuple[str, ...] = JOINT_NAMES
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper position limits of joints ``names``, each ``[n]`` [rad]."""
+    rng = model.jnt_range[joint_ids(model, names)]
+    return rng[:, 0].copy(), rng[:, 1].copy()
+
+
+def robot_mass(model: mujoco.MjModel) -> float:
+    """Total mass of the humanoid (without the tool) [kg]."""
+    return float(model.body_subtreemass[model.body(ROBOT_ROOT_BODY).id])
+
+
+def raw_wrist_wrench(model: mujoco.MjModel, data: mujoco.MjData, hand: str) -> np.ndarray:
+    """Uncompensated 6-axis F/T reading of a wrist, rotated to the world frame.
+
+    MuJoCo's force/torque sensors give the wrench that the forearm exerts on the hand subtree,
+    about the sensor site, in the site frame; this returns it in world axes.
+
+    Args:
+        hand: ``"rhand_tool"`` or ``"lhand_tool"``.
+
+    Returns:
+        ``[6]``: force [N] then torque about the sensor site [N m], world axes.
+    """
+    if hand not in WRIST_SENSORS:
+        raise ValueError(f"unknown hand {hand!r}; valid hands: {list(HANDS)}")
+    f_name, t_name = WRIST_SENSORS[hand]
+    rot = data.site_xmat[int(model.sensor(f_name).objid[0])].reshape(3, 3)
+    return np.concatenate([rot @ data.sensor(f_name).data, rot @ data.sensor(t_name).data])
+
+
+def compensated_wrist_wrench(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    hand: str,
+    tool_share: float = 0.5,
+) -> np.ndarray:
+    """Wrist F/T reading with the hand and tool load removed: the contact reaction at that hand.
+
+    Static load compensation as on a real robot: the known weight of the hand (the sensor's child
+    subtree) and a share of the tool's weight, acting at their centres of mass, are removed from
+    the reading. The result is the reaction wrench of the environment (the wood) transmitted to
+    the robot through that hand; the two hands' results sum to the contact wrench on the tool,
+    and both are ~0 while the tool is held in free air.
+
+    Sign: the force that the tool exerts on the hand, minus the tool load share; pressing the
+    tool down on the wood gives a positive z component (the wood pushes back up).
+
+    Args:
+        hand: ``"rhand_tool"`` or ``"lhand_tool"``.
+        tool_share: fraction of the tool's weight carried by this hand (0 in the ``humanoid``
+            scene, where there is no tool).
+
+    Returns:
+        ``[6]``: reaction force [N] and torque about the wrist sensor site [N m], world axes.
+    """
+    if hand not in WRIST_SENSORS:
+        raise ValueError(f"unknown hand {hand!r}; valid hands: {list(HANDS)}")
+    f_name = WRIST_SENSORS[hand][0]
+    site_id = int(model.sensor(f_name).objid[0])
+    p = data.site_xpos[site_id].copy()
+    raw = raw_wrist_wrench(model, data, hand)
+    g = np.array([0.0, 0.0, -GRAVITY])
+    body = model.body(HAND_BODIES[hand]).id
+    m_h = float(model.body_subtreemass[body])
+    c_h = data.subtree_com[body].copy()
+    # Newton-Euler of the hand subtree at rest: F_sensor + F_tool->hand + m_h g = 0.
+    force = -raw[:3] - m_h * g
+    torque = -raw[3:] - np.cross(c_h - p, m_h * g)
+    if TOOL_BODY in _body_names(model) and tool_share > 0.0:
+        tool = model.body(TOOL_BODY).id
+        m_t = float(model.body_subtreemass[tool])
+        c_t = data.subtree_com[tool].copy()
+        force -= tool_share * m_t * g
+        torque -= np.cross(c_t - p, tool_share * m_t * g)
+    return np.concatenate([force, torque])
+
+
+def _body_names(model: mujoco.MjModel) -> set[str]:
+    return {model.body(i).name for i in range(model.nbody)}
+
+
+def sole_contact_forces(
+    model: mujoco.MjModel, data: mujoco.MjData
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Contact points and normal forces between each sole and the floor.
+
+    Returns:
+        For each foot site name in :data:`latr.robot.types.FEET`: ``(points [k, 3] [m],
+        normal forces [k] [N])``; ``k`` may be 0.
+    """
+    geom_to_foot = {model.geom(g).id: foot for foot, g in SOLE_GEOMS.items()}
+    out: dict[str, tuple[list[np.ndarray], list[float]]] = {f: ([], []) for f in FEET}
+    f6 = np.zeros(6)
+    for i in range(data.ncon):
+        con = data.contact[i]
+        foot = geom_to_foot.get(int(con.geom1), geom_to_foot.get(int(con.geom2)))
+        if foot is None:
+            continue
+        mujoco.mj_contactForce(model, data, i, f6)
+        normal = con.frame[:3]
+        # Force on the sole, world z component of the normal force.
+        fn = abs(float(f6[0] * normal[2]))
+        out[foot][0].append(con.pos.copy())
+        out[foot][1].append(fn)
+    return {
+        f: (np.array(pts).reshape(-1, 3), np.array(fns, dtype=float)) for f, (pts, fns) in out.items()
+    }
+
+
+def center_of_pressure(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Centre of pressure of the floor reaction under both feet.
+
+    Returns:
+        ``[2]`` world ``(x, y)`` [m]; NaN when no sole touches the floor (the robot is airborne
+        or has fallen: callers treat this as a fall).
+    """
+    pts, fns = [], []
+    for p, fn in sole_contact_forces(model, data).values():
+        pts.append(p)
+        fns.append(fn)
+    p_all = np.concatenate(pts)
+    f_all = np.concatenate(fns)
+    total = float(f_all.sum())
+    if total <= 1e-6:
+        return np.full(2, np.nan)
+    return (f_all[:, None] * p_all[:, :2]).sum(axis=0) / total
+
+
+def sole_corners(model: mujoco.MjModel, data: mujoco.MjData, foot: str) -> np.ndarray:
+    """The four bottom corners of a sole box in the world ``[4, 3]`` [m]."""
+    geom = model.geom(SOLE_GEOMS[foot]).id
+    half = model.geom_size[geom]
+    rot = data.geom_xmat[geom].reshape(3, 3)
+    pos = data.geom_xpos[geom]
+    local = np.array(
+        [[sx * half[0], sy * half[1], -half[2]] for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
+    )
+    return pos + local @ rot.T
+
+
+def convex_hull_2d(points: np.ndarray) -> np.ndarray:
+    """Convex hull of 2-D points (Andrew's monotone chain), counter-clockwise ``[k, 2]``."""
+    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points)[:, :2]})
+    if len(pts) <= 2:
+        return np.array(pts).reshape(-1, 2)
+
+    def cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list[tuple[float, float]] = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    upper: list[tuple[float, float]] = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def support_polygon(
+    model: mujoco.MjModel, data: mujoco.MjData, min_force: float = 5.0
+) -> np.ndarray:
+    """Support polygon: convex hull of the soles that carry load.
+
+    Args:
+        min_force: a foot counts as in contact when its floor normal force exceeds this [N].
+
+    Returns:
+        Vertices ``[k, 2]`` world ``(x, y)`` [m], counter-clockwise; ``k = 0`` when no foot is in
+        contact.
+    """
+    forces = sole_contact_forces(model, data)
+    corners = [
+        sole_corners(model, data, foot)[:, :2]
+        for foot in FEET
+        if float(forces[foot][1].sum()) > min_force
+    ]
+    if not corners:
+        return np.zeros((0, 2))
+    return convex_hull_2d(np.concatenate(corners))
+
+
+def polygon_margin(point: np.ndarray, polygon: np.ndarray) -> float:
+    """Signed distance from a point to the boundary of a convex polygon [m].
+
+    Args:
+        point: ``[2]``.
+        polygon: counter-clockwise vertices ``[k, 2]`` (``k >= 3``).
+
+    Returns:
+        Positive inside (distance to the nearest edge), negative outside; ``-inf`` for a
+        degenerate polygon or a non-finite point.
+    """
+    if len(polygon) < 3 or not np.all(np.isfinite(point)):
+        return -np.inf
+    margins = []
+    for i in range(len(polygon)):
+        a, b = polygon[i], polygon[(i + 1) % len(polygon)]
+        edge = b - a
+        normal = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)  # inward for CCW
+        margins.append(float(normal @ (point - a)))
+    return min(margins)
+
+
+def base_tilt(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+    """Angle between the waist's z axis and the world vertical [rad]."""
+    rot = data.body(ROBOT_ROOT_BODY).xmat.reshape(3, 3)
+    return float(np.arccos(np.clip(rot[2, 2], -1.0, 1.0)))
+
+
+def robot_com(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Centre of mass of the humanoid (without the tool) ``[3]`` [m]."""
+    return data.subtree_com[model.body(ROBOT_ROOT_BODY).id].copy()
+
+
+# --------------------------------------------------------------------------------------------
+# The ``stand`` keyframe (solved once with mink and stored in the scene files).
+# --------------------------------------------------------------------------------------------
+
+STAND_WAIST_HEIGHT = 0.60
+"""Waist height of the ``stand`` posture [m] (knees slightly bent, lower than HRP-2's 0.649 m
+half-sitting so that the hands reach the 0.8 m high bar)."""
+STAND_FOOT_Y = 0.08
+"""Lateral position of each sole centre in ``stand`` [m] (hips at +-0.06 m)."""
+
+
+def solve_stand_pose(model: mujoco.MjModel, n_iter: int = 600) -> np.ndarray:
+    """Solve the ``stand`` posture by full-body IK (mink): feet flat, hands on the tool grips.
+
+    Tasks: both soles flat on the floor at ``y = +-STAND_FOOT_Y``, waist upright at
+    :data:`STAND_WAIST_HEIGHT`, the robot's centre of mass over the middle of the feet, each hand
+    grasp site at its tool grip site (tool at its scene pose, blade resting on the bar), and a
+    posture regulariser towards HRP-2's half-sitting angles. Used to (re)generate the keyframe.
+
+    Args:
+        model: the ``workbench`` scene.
+        n_iter: IK iterations.
+
+    Returns:
+        ``qpos`` ``[nq]`` of the posture (the tool at its scene pose).
+    """
+    import mink
+
+    data = mujoco.MjData(model)
+    q0 = model.qpos0.copy()
+    half_sit = {
+        "hip_pitch": -0.45,
+        "knee": 0.9,
+        "ankle_pitch": -0.45,
+        "elbow": -1.3,
+        "shoulder_pitch": -0.5,
+    }
+    for side in "rl":
+        for k, v in half_sit.items():
+            q0[model.jnt_qposadr[model.joint(f"{side}_{k}").id]] = v
+    q0[2] = STAND_WAIST_HEIGHT
+    cfg = mink.Configuration(model, q0)
+    mujoco.mj_forward(model, data)
+    tool_adr = model.jnt_qposadr[model.joint(TOOL_BODY).id]
+    tool_q = q0[tool_adr : tool_adr + 7].copy()
+
+    tasks: list = []
+    for foot, y in (("rfoot_sole", -STAND_FOOT_Y), ("lfoot_sole", STAND_FOOT_Y)):
+        t = mink.FrameTask(foot, "site", position_cost=10.0, orientation_cost=10.0)
+        t.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.identity(), np.array([0.015, y, 0.0])))
+        tasks.append(t)
+    waist = mink.FrameTask("waist", "body", position_cost=[0, 0, 5.0], orientation_cost=5.0)
+    waist.set_target(
+        mink.SE3.from_rotation_and_translation(mink.SO3.identity(), np.array([0.0, 0.0, STAND_WAIST_HEIGHT]))
+    )
+    tasks.append(waist)
+    com = mink.ComTask(cost=[5.0, 5.0, 0.0])
+    com.set_target(np.array([0.035, 0.0, 0.0]))
+    tasks.append(com)
+    # Hand grasp positions only: the grasp orientations are whatever the posture gives, and are
+    # then written into the tool's grip sites (write_stand_keyframe).
+    data.qpos[:] = q0
+    mujoco.mj_forward(model, data)
+    for hand, grip in TOOL_GRIPS.items():
+        t = mink.FrameTask(hand, "site", position_cost=10.0, orientation_cost=0.0)
+        rot = mink.SO3.identity()
+        t.set_target(mink.SE3.from_rotation_and_translation(rot, data.site(grip).xpos.copy()))
+        tasks.append(t)
+    posture = mink.PostureTask(model, cost=0.01)
+    posture.set_target(q0)
+    tasks.append(posture)
+    limits = [mink.ConfigurationLimit(model)]
+    for _ in range(n_iter):
+        vel = mink.solve_ik(cfg, tasks, 0.02, "daqp", damping=1e-3, limits=limits)
+        cfg.integrate_inplace(vel, 0.02)
+        cfg.q[tool_adr : tool_adr + 7] = tool_q
+        cfg.update()
+    return cfg.q.copy()
+
+
+def _format(values: np.ndarray) -> str:
+    return " ".join(f"{v:.6g}" for v in values)
+
+
+def write_stand_keyframe(settle_s: float = 2.0) -> None:  # pragma: no cover - dev tool
+    """Regenerate the ``stand`` keyframes and the tool grip frames in the scene files.
+
+    Solves :func:`solve_stand_pose`, stores the hands' grasp orientations in the tool's grip
+    sites (so that the weld constraints hold in that posture), lets the robot settle under its
+    position servos for ``settle_s`` seconds and writes the settled ``qpos`` (and the commanded
+    joint angles as ``ctrl``) as keyframe ``stand`` of both scenes.
+    """
+    path = scene_path("workbench")
+    model = load_model("workbench")
+    q = solve_stand_pose(model)
+    data = mujoco.MjData(model)
+    data.qpos[:] = q
+    mujoco.mj_forward(model, data)
+    text = path.read_text()
+    tool_rot = data.body(TOOL_BODY).xmat.reshape(3, 3)
+    for hand, grip in TOOL_GRIPS.items():
+        rel = tool_rot.T @ data.site(hand).xmat.reshape(3, 3)
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, rel.reshape(-1))
+        pattern = rf'(<site name="{grip}" pos="[^"]*")( quat="[^"]*")?'
+        text = re.sub(pattern, rf'\1 quat="{_format(quat)}"', text)
+    path.write_text(text)
+    model = load_model("workbench")
+    data = mujoco.MjData(model)
+    data.qpos[:] = q
+    ctrl = q[qpos_indices(model)]
+    data.ctrl[actuator_ids(model)] = ctrl
+    mujoco.mj_forward(model, data)
+    for _ in range(round(settle_s / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+    key = (
+        f'  <keyframe>\n    <key name="stand" qpos="{_format(data.qpos)}"\n'
+        f'         ctrl="{_format(data.ctrl)}"/>\n  </keyframe>\n'
+    )
+    text = re.sub(r"  <keyframe>.*?</keyframe>\n", "", path.read_text(), flags=re.S)
+    path.write_text(text.replace("</mujoco>", key + "</mujoco>"))
+    # The robot alone: same joint angles, no tool.
+    hpath = scene_path("humanoid")
+    hmodel = load_model("humanoid")
+    hq = hmodel.qpos0.copy()
+    hq[:7] = data.qpos[:7]
+    hq[qpos_indices(hmodel)] = data.qpos[qpos_indices(model)]
+    hkey = (
+        f'  <keyframe>\n    <key name="stand" qpos="{_format(hq)}"\n'
+        f'         ctrl="{_format(data.ctrl)}"/>\n  </keyframe>\n'
+    )
+    htext = re.sub(r"  <keyframe>.*?</keyframe>\n", "", hpath.read_text(), flags=re.S)
+    hpath.write_text(htext.replace("</mujoco>", hkey + "</mujoco>"))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    write_stand_keyframe()
