@@ -124,7 +124,7 @@ def sawing_stroke(
 def planing_stroke(
     start_pose: np.ndarray,
     n_samples: int = 40,
-    stroke_length: float = 0.20,
+    stroke_length: float = 0.12,
     press_force: float = 30.0,
     drive_force: float = 20.0,
     lift: float = 0.03,
@@ -224,8 +224,8 @@ class MotionConfig:
     load_cost_weight: float = 0.3
     """Cost of the LoadTask (error ``tau / tau_max``, unitless); low, so it acts in the null
     space of the hand, foot and CoM tasks."""
-    load_gain: float = 0.5
-    """Gain of the LoadTask: a half Gauss-Newton step per iteration, for a non-linear cost."""
+    load_gain: float = 1.0
+    """Gain of the LoadTask: full Gauss-Newton steps, made safe by the step halving of stage 2."""
     damping: float = 1e-4
     """Levenberg-Marquardt damping of the IK QP."""
     ik_dt: float = 1.0
@@ -331,12 +331,18 @@ class _Layout:
         if config.foot_half_size is not None:
             self.foot_half = np.asarray(config.foot_half_size, dtype=float)
         else:
+            # The box geom of the sole's body nearest to the sole site is the sole.
             self.foot_half = np.array([0.10, 0.06])
-            body = int(model.site_bodyid[self.foot_sites[0]])
+            site = self.foot_sites[0]
+            body = int(model.site_bodyid[site])
+            best = np.inf
             for g in range(model.ngeom):
-                if model.geom_bodyid[g] == body and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
+                if model.geom_bodyid[g] != body or model.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX:
+                    continue
+                dist = float(np.linalg.norm(model.geom_pos[g] - model.site_pos[site]))
+                if dist < best:
+                    best = dist
                     self.foot_half = model.geom_size[g, :2].copy()
-                    break
 
 
 def tool_pose(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
@@ -432,6 +438,7 @@ class _StaticSolver:
             self._g_hands[:] = 0.5 * layout.tool_mass * model.opt.gravity
         w = 1.0 / layout.tau_max
         self._w2 = w**2
+        self._build_selectors()
 
     def __call__(
         self, qpos: np.ndarray, f_hands: np.ndarray, active: np.ndarray | None = None
@@ -488,27 +495,47 @@ class _StaticSolver:
 
     @staticmethod
     def _kkt(h: np.ndarray, c: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Minimiser of ``f^T h f / 2 + c^T f`` subject to ``a f = b`` (least squares KKT)."""
+        """Minimiser of ``f^T h f / 2 + c^T f`` subject to ``a f = b`` (KKT system)."""
         n, k = h.shape[0], a.shape[0]
-        kkt = np.block([[h, a.T], [a, np.zeros((k, k))]])
-        return np.linalg.lstsq(kkt, np.concatenate([-c, b]), rcond=None)[0][:n]
+        kkt = np.zeros((n + k, n + k))
+        kkt[:n, :n] = h
+        kkt[:n, n:] = a.T
+        kkt[n:, :n] = a
+        rhs = np.concatenate([-c, b])
+        try:
+            return np.linalg.solve(kkt, rhs)[:n]
+        except np.linalg.LinAlgError:  # dependent active rows
+            return np.linalg.lstsq(kkt, rhs, rcond=None)[0][:n]
 
     def _contact_constraints(self, rots: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        """Rows ``G f <= h``: unilateral, CoP inside the sole, friction pyramid, per foot."""
+        """Rows ``G f <= h``: unilateral, CoP inside the sole, friction pyramid, per foot.
+
+        On the sole-frame wrench ``(fx, fy, fz, mx, my, mz) = R^T (world force, world moment)``:
+        ``fz >= f_min``, ``|mx| <= hy fz``, ``|my| <= hx fz`` (centre of pressure inside the
+        sole) and ``|fx|, |fy| <= mu / sqrt(2) fz`` (friction pyramid).
+        """
+        g = np.zeros((2 * self._sel.shape[0], 12))
+        for k, rot in enumerate(rots):
+            rt = np.zeros((6, 6))
+            rt[:3, :3] = rot.T
+            rt[3:, 3:] = rot.T
+            g[k * self._sel.shape[0] : (k + 1) * self._sel.shape[0], 6 * k : 6 * k + 6] = (
+                self._sel @ rt
+            )
+        return g, self._rhs
+
+    def _build_selectors(self) -> None:
+        """Constant rows of :meth:`_contact_constraints` on one foot's local wrench."""
         hx, hy = self.layout.foot_half
         mu = self.config.friction / np.sqrt(2.0)
-        rows, rhs = [], []
-        for k, rot in enumerate(rots):
-            # Local force and moment = R^T (world); rows act on the local components.
-            local = np.zeros((6, 12))
-            local[:3, 6 * k : 6 * k + 3] = rot.T
-            local[3:, 6 * k + 3 : 6 * k + 6] = rot.T
-            fx, fy, fz, mx, my, _ = local
-            rows += [-fz, mx - hy * fz, -mx - hy * fz, my - hx * fz, -my - hx * fz]
-            rhs += [-self.config.min_normal_force, 0.0, 0.0, 0.0, 0.0]
-            rows += [fx - mu * fz, -fx - mu * fz, fy - mu * fz, -fy - mu * fz]
-            rhs += [0.0, 0.0, 0.0, 0.0]
-        return np.vstack(rows), np.asarray(rhs)
+        e = np.eye(6)
+        fx, fy, fz, mx, my = e[0], e[1], e[2], e[3], e[4]
+        rows = [-fz, mx - hy * fz, -mx - hy * fz, my - hx * fz, -my - hx * fz]
+        rows += [fx - mu * fz, -fx - mu * fz, fy - mu * fz, -fy - mu * fz]
+        self._sel = np.vstack(rows)
+        rhs = np.zeros(len(rows))
+        rhs[0] = -self.config.min_normal_force
+        self._rhs = np.concatenate([rhs, rhs])
 
 
 def static_load(
@@ -716,7 +743,10 @@ def generate_motion(
     posture = mink.PostureTask(model, cost=config.posture_cost)
     posture.set_target(q)
     load_task = LoadTask(statics, config.load_cost_weight, config.load_gain, config.fd_eps)
-    reach_tasks: list[mink.BaseTask] = [*hand_tasks, *foot_tasks, com_task, posture]
+    # Stage 1 keeps the soles exactly in place (equality constraints; the floating base makes
+    # them always satisfiable away from the leg joints' limits) and weighs the rest.
+    reach_tasks: list[mink.BaseTask] = [*hand_tasks, com_task, posture]
+    fixed_feet: list[mink.Task] = list(foot_tasks)
     # Stage 2 holds the hands, feet and CoM as equality constraints of the QP, so the load and
     # posture terms act exactly in their null space (to first order, re-linearised each step).
     hold: list[mink.Task] = [*hand_tasks, *foot_tasks, com_task]
@@ -746,9 +776,13 @@ def generate_motion(
                     config.solver,
                     damping=config.damping,
                     limits=limits,
+                    constraints=fixed_feet,
                 )
             except mink.NoSolutionFound as err:
-                raise MotionError(f"sample {i}: the IK QP has no solution ({err})") from err
+                raise MotionError(
+                    f"tool pose {i} is unreachable: no IK step keeps the feet fixed within the "
+                    f"joint limits ({err})"
+                ) from err
             cfg.integrate_inplace(vel, config.ik_dt)
             if np.linalg.norm(vel) * config.ik_dt < config.step_tol:
                 break
