@@ -46,7 +46,7 @@ sample index and the offending quantity.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -54,6 +54,7 @@ import mink
 import mujoco
 import numpy as np
 import qpsolvers
+from mink.tasks import BaseTask
 
 from latr.robot.types import FEET, HANDS, MotionPlan
 
@@ -221,6 +222,8 @@ class MotionConfig:
     """Cost of the CoM task (x, y only) [1/m]."""
     posture_cost: float = 3e-2
     """Cost of the PostureTask regulariser towards the starting posture [1/rad]."""
+    smooth_cost: float = 0.1
+    """Cost of a PostureTask towards the previous sample's solution [1/rad] (smooth plans)."""
     load_cost_weight: float = 0.3
     """Cost of the LoadTask (error ``tau / tau_max``, unitless); low, so it acts in the null
     space of the hand, foot and CoM tasks."""
@@ -742,15 +745,18 @@ def generate_motion(
     com_task.target = sole_xy.mean(axis=0)
     posture = mink.PostureTask(model, cost=config.posture_cost)
     posture.set_target(q)
+    # Smoothness: a posture task towards the previous sample's solution.
+    previous = mink.PostureTask(model, cost=config.smooth_cost)
+    previous.set_target(q)
     load_task = LoadTask(statics, config.load_cost_weight, config.load_gain, config.fd_eps)
     # Stage 1 keeps the soles exactly in place (equality constraints; the floating base makes
     # them always satisfiable away from the leg joints' limits) and weighs the rest.
-    reach_tasks: list[mink.BaseTask] = [*hand_tasks, com_task, posture]
+    reach_tasks: list[BaseTask] = [*hand_tasks, com_task, posture, previous]
     fixed_feet: list[mink.Task] = list(foot_tasks)
     # Stage 2 holds the hands, feet and CoM as equality constraints of the QP, so the load and
     # posture terms act exactly in their null space (to first order, re-linearised each step).
     hold: list[mink.Task] = [*hand_tasks, *foot_tasks, com_task]
-    load_tasks: list[mink.BaseTask] = [load_task, posture]
+    load_tasks: list[BaseTask] = [load_task, posture, previous]
     limits = [mink.ConfigurationLimit(model)]
 
     qpos = np.zeros((n, model.nq))
@@ -765,6 +771,7 @@ def generate_motion(
         ):
             task.set_target(target)
         load_task.f_hands = f_def[i]
+        previous.set_target(cfg.q)
         # Stage 1, reach: weighted IK of all tasks from the previous sample's solution.
         iters = config.max_iters_first if i == 0 else config.max_iters
         for _ in range(iters):
@@ -801,7 +808,7 @@ def generate_motion(
     )
 
 
-def _stage_objective(cfg: mink.Configuration, tasks: list[mink.BaseTask]) -> float:
+def _stage_objective(cfg: mink.Configuration, tasks: list[BaseTask]) -> float:
     """Weighted sum of squared task errors (the QP's objective at zero step)."""
     total = 0.0
     for task in tasks:
@@ -817,9 +824,9 @@ def _hold_residual(cfg: mink.Configuration, hold: list[mink.Task]) -> float:
 
 def _optimize_load(
     cfg: mink.Configuration,
-    load_tasks: list[mink.BaseTask],
+    load_tasks: list[BaseTask],
     hold: list[mink.Task],
-    limits: list[mink.Limit],
+    limits: Sequence[mink.Limit],
     config: MotionConfig,
 ) -> None:
     """Null-space descent of the load (and posture) objective with the hold tasks as equalities.
@@ -940,3 +947,26 @@ def plan_load(
         tau=tau,
         cost=load_cost(tau, layout.tau_max),
     )
+
+
+def hand_residuals(model: mujoco.MjModel, plan: MotionPlan) -> np.ndarray:
+    """Distance of each hand site from its grip target along a plan.
+
+    Args:
+        model: the model the plan was generated for.
+        plan: a motion plan.
+
+    Returns:
+        ``[N, 2]`` (right, left) position errors [m].
+    """
+    layout = _Layout(model, MotionConfig())
+    data = mujoco.MjData(model)
+    out = np.zeros((plan.qpos.shape[0], 2))
+    for i, (q, pose) in enumerate(zip(plan.qpos, plan.tool_pose, strict=True)):
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        for k, (site, target) in enumerate(
+            zip(layout.hand_sites, _grip_targets(model, layout, pose), strict=True)
+        ):
+            out[i, k] = float(np.linalg.norm(data.site_xpos[site] - target.translation()))
+    return out
