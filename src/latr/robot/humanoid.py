@@ -143,6 +143,18 @@ def robot_mass(model: mujoco.MjModel) -> float:
     return float(model.body_subtreemass[model.body(ROBOT_ROOT_BODY).id])
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (faster than ``np.cross`` for single vectors)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+def has_body(model: mujoco.MjModel, name: str) -> bool:
+    """Whether the model has a body called ``name``."""
+    return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
+
+
 def raw_wrist_wrench(model: mujoco.MjModel, data: mujoco.MjData, hand: str) -> np.ndarray:
     """Uncompensated 6-axis F/T reading of a wrist, rotated to the world frame.
 
@@ -150,6 +162,8 @@ def raw_wrist_wrench(model: mujoco.MjModel, data: mujoco.MjData, hand: str) -> n
     about the sensor site, in the site frame; this returns it in world axes.
 
     Args:
+        model: the scene.
+        data: state after ``mj_forward``/``mj_step`` (sensors computed).
         hand: ``"rhand_tool"`` or ``"lhand_tool"``.
 
     Returns:
@@ -180,6 +194,8 @@ def compensated_wrist_wrench(
     tool down on the wood gives a positive z component (the wood pushes back up).
 
     Args:
+        model: the scene.
+        data: state after ``mj_forward``/``mj_step`` (sensors computed).
         hand: ``"rhand_tool"`` or ``"lhand_tool"``.
         tool_share: fraction of the tool's weight carried by this hand (0 in the ``humanoid``
             scene, where there is no tool).
@@ -199,18 +215,14 @@ def compensated_wrist_wrench(
     c_h = data.subtree_com[body].copy()
     # Newton-Euler of the hand subtree at rest: F_sensor + F_tool->hand + m_h g = 0.
     force = -raw[:3] - m_h * g
-    torque = -raw[3:] - np.cross(c_h - p, m_h * g)
-    if TOOL_BODY in _body_names(model) and tool_share > 0.0:
+    torque = -raw[3:] - _cross(c_h - p, m_h * g)
+    if tool_share > 0.0 and has_body(model, TOOL_BODY):
         tool = model.body(TOOL_BODY).id
         m_t = float(model.body_subtreemass[tool])
         c_t = data.subtree_com[tool].copy()
         force -= tool_share * m_t * g
-        torque -= np.cross(c_t - p, tool_share * m_t * g)
+        torque -= _cross(c_t - p, tool_share * m_t * g)
     return np.concatenate([force, torque])
-
-
-def _body_names(model: mujoco.MjModel) -> set[str]:
-    return {model.body(i).name for i in range(model.nbody)}
 
 
 def sole_contact_forces(
@@ -237,7 +249,8 @@ def sole_contact_forces(
         out[foot][0].append(con.pos.copy())
         out[foot][1].append(fn)
     return {
-        f: (np.array(pts).reshape(-1, 3), np.array(fns, dtype=float)) for f, (pts, fns) in out.items()
+        f: (np.array(pts).reshape(-1, 3), np.array(fns, dtype=float))
+        for f, (pts, fns) in out.items()
     }
 
 
@@ -300,6 +313,8 @@ def support_polygon(
     """Support polygon: convex hull of the soles that carry load.
 
     Args:
+        model: the scene.
+        data: state after ``mj_forward``/``mj_step``.
         min_force: a foot counts as in contact when its floor normal force exceeds this [N].
 
     Returns:
@@ -330,13 +345,116 @@ def polygon_margin(point: np.ndarray, polygon: np.ndarray) -> float:
     """
     if len(polygon) < 3 or not np.all(np.isfinite(point)):
         return -np.inf
-    margins = []
-    for i in range(len(polygon)):
-        a, b = polygon[i], polygon[(i + 1) % len(polygon)]
-        edge = b - a
-        normal = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)  # inward for CCW
-        margins.append(float(normal @ (point - a)))
-    return min(margins)
+    edge = np.roll(polygon, -1, axis=0) - polygon
+    normal = np.stack([-edge[:, 1], edge[:, 0]], axis=1)  # inward for counter-clockwise
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    return float(np.min(np.sum(normal * (point - polygon), axis=1)))
+
+
+def balance_state(
+    model: mujoco.MjModel, data: mujoco.MjData, min_force: float = 5.0
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Centre of pressure, support polygon and the CoP's margin, from one pass over contacts.
+
+    Returns:
+        ``(cop [2] (NaN if airborne), polygon [k, 2], margin [m])`` as
+        :func:`center_of_pressure`, :func:`support_polygon` and :func:`polygon_margin`.
+    """
+    forces = sole_contact_forces(model, data)
+    p_all = np.concatenate([forces[f][0] for f in FEET])
+    f_all = np.concatenate([forces[f][1] for f in FEET])
+    total = float(f_all.sum())
+    cop = (f_all @ p_all[:, :2]) / total if total > 1e-6 else np.full(2, np.nan)
+    corners = [
+        sole_corners(model, data, foot)[:, :2]
+        for foot in FEET
+        if float(forces[foot][1].sum()) > min_force
+    ]
+    polygon = convex_hull_2d(np.concatenate(corners)) if corners else np.zeros((0, 2))
+    return cop, polygon, polygon_margin(cop, polygon)
+
+
+class BalanceMonitor:
+    """Fast centre of pressure / support polygon / margin for one model (ids cached).
+
+    Equivalent to :func:`balance_state`; meant to run every controller tick.
+
+    Args:
+        model: the scene.
+        min_force: a foot counts as in contact above this normal force [N].
+    """
+
+    def __init__(self, model: mujoco.MjModel, min_force: float = 5.0) -> None:
+        self.model = model
+        self.min_force = min_force
+        self.sole_geoms = np.array([model.geom(SOLE_GEOMS[f]).id for f in FEET])
+        self.half = model.geom_size[self.sole_geoms].copy()  # [2, 3]
+        signs = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float)
+        self.local = np.stack(
+            [np.column_stack([signs * h[:2], np.full(4, -h[2])]) for h in self.half]
+        )  # [2, 4, 3]
+        self.pyramidal = model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+        self.cache_tol = 2e-4
+        """The polygon is recomputed when a sole moves (or rotates) more than this [m]."""
+        self._cache: tuple | None = None
+
+    def foot_forces(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Sole contacts: ``(points [k, 3], normal forces [k], foot index [k])``."""
+        n = data.ncon
+        if n == 0:
+            return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=int)
+        geom = data.contact.geom[:n]
+        is_r = (geom == self.sole_geoms[0]).any(axis=1)
+        is_l = (geom == self.sole_geoms[1]).any(axis=1)
+        sel = np.flatnonzero(is_r | is_l)
+        if len(sel) == 0:
+            return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=int)
+        pos = data.contact.pos[sel].copy()
+        dim = data.contact.dim[sel]
+        adr = data.contact.efc_address[sel]
+        if self.pyramidal and np.all(dim == 3) and np.all(adr >= 0):
+            # Pyramidal cone, condim 3: the normal force is the sum of the 4 edge forces.
+            fn = data.efc_force[adr[:, None] + np.arange(4)].sum(axis=1)
+        else:
+            f6 = np.zeros(6)
+            fn = np.empty(len(sel))
+            for k, i in enumerate(sel):
+                mujoco.mj_contactForce(self.model, data, int(i), f6)
+                fn[k] = f6[0]
+        fn = np.abs(fn * data.contact.frame[sel, 2])
+        foot = np.where(is_r[sel], 0, 1)
+        return pos, fn, foot
+
+    def __call__(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, float]:
+        """``(cop [2] (NaN if airborne), support polygon [k, 2], CoP margin [m])``."""
+        pos, fn, foot = self.foot_forces(data)
+        total = float(fn.sum())
+        cop = (fn @ pos[:, :2]) / total if total > 1e-6 else np.full(2, np.nan)
+        loaded = tuple(i for i in range(2) if float(fn[foot == i].sum()) > self.min_force)
+        if not loaded:
+            return cop, np.zeros((0, 2)), -np.inf
+        key = np.concatenate([data.geom_xmat[self.sole_geoms[i]] for i in loaded])
+        key = np.concatenate([key, *[data.geom_xpos[self.sole_geoms[i]] for i in loaded]])
+        if (
+            self._cache is None
+            or self._cache[0] != loaded
+            or np.max(np.abs(self._cache[1] - key)) > self.cache_tol
+        ):
+            pts = []
+            for i in loaded:
+                g = self.sole_geoms[i]
+                rot = data.geom_xmat[g].reshape(3, 3)
+                pts.append(data.geom_xpos[g] + self.local[i] @ rot.T)
+            polygon = convex_hull_2d(np.concatenate(pts)[:, :2])
+            edge = np.roll(polygon, -1, axis=0) - polygon
+            normal = np.stack([-edge[:, 1], edge[:, 0]], axis=1)
+            normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+            self._cache = (loaded, key, polygon, normal)
+        polygon, normal = self._cache[2], self._cache[3]
+        if len(polygon) < 3 or not np.all(np.isfinite(cop)):
+            return cop, polygon, -np.inf
+        margin = float(np.min(np.sum(normal * (cop - polygon), axis=1)))
+        return cop, polygon, margin
 
 
 def base_tilt(model: mujoco.MjModel, data: mujoco.MjData) -> float:
@@ -399,11 +517,15 @@ def solve_stand_pose(model: mujoco.MjModel, n_iter: int = 600) -> np.ndarray:
     tasks: list = []
     for foot, y in (("rfoot_sole", -STAND_FOOT_Y), ("lfoot_sole", STAND_FOOT_Y)):
         t = mink.FrameTask(foot, "site", position_cost=10.0, orientation_cost=10.0)
-        t.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.identity(), np.array([0.015, y, 0.0])))
+        t.set_target(
+            mink.SE3.from_rotation_and_translation(mink.SO3.identity(), np.array([0.015, y, 0.0]))
+        )
         tasks.append(t)
     waist = mink.FrameTask("waist", "body", position_cost=[0, 0, 5.0], orientation_cost=5.0)
     waist.set_target(
-        mink.SE3.from_rotation_and_translation(mink.SO3.identity(), np.array([0.0, 0.0, STAND_WAIST_HEIGHT]))
+        mink.SE3.from_rotation_and_translation(
+            mink.SO3.identity(), np.array([0.0, 0.0, STAND_WAIST_HEIGHT])
+        )
     )
     tasks.append(waist)
     com = mink.ComTask(cost=[5.0, 5.0, 0.0])
