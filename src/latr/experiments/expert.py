@@ -141,6 +141,10 @@ class _KeepBest(BaseCallback):
     def _on_step(self) -> bool:
         if self.num_timesteps % self.config.eval_freq != 0:
             return True
+        return self.evaluate()
+
+    def evaluate(self) -> bool:
+        """Score the current weights, keep them if best; return False to stop training."""
         rate = evaluate_success(self.model, self.config.n_eval_episodes, seed=EVAL_SEED)
         self.history.append((self.num_timesteps, rate))
         if self.verbose:
@@ -201,6 +205,8 @@ def train_pendulum_expert(
     )
     keep_best = _KeepBest(config, verbose=verbose)
     model.learn(total_timesteps=steps, callback=keep_best)
+    if not keep_best.history or keep_best.history[-1][0] != model.num_timesteps:
+        keep_best.evaluate()  # the final weights are a candidate too
     if keep_best.best_state is not None:
         model.policy.load_state_dict(keep_best.best_state)
     _save_atomically(model, Path(out_path))

@@ -29,6 +29,7 @@ from __future__ import annotations
 import os
 import tempfile
 import zipfile
+import zlib
 from importlib.resources import files
 from pathlib import Path
 
@@ -130,16 +131,15 @@ def _read_npz(path: Path) -> dict[str, np.ndarray]:
     if not path.is_file():
         raise TeachingError(f"no demonstration file at {path}")
     try:
-        with np.load(path, allow_pickle=False) as data:
-            if not isinstance(data, np.lib.npyio.NpzFile):
-                raise TeachingError(f"{path} is a single .npy array, not an .npz of {LAYOUT}")
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise TeachingError(f"{path} is a single .npy array, not an .npz of {LAYOUT}")
+        with data:
             return {k: np.asarray(data[k]) for k in data.files}
     except TeachingError:
         raise
-    except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as err:
+    except (zipfile.BadZipFile, zlib.error, ValueError, OSError, EOFError, KeyError) as err:
         raise TeachingError(f"{path} is not a readable .npz demonstration file ({err})") from err
-    except AttributeError as err:  # np.load returned a memmap/ndarray without a context manager
-        raise TeachingError(f"{path} is not an .npz of {LAYOUT}") from err
 
 
 def load_demonstrations(path: str | os.PathLike[str]) -> list[Demonstration]:
