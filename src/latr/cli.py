@@ -1,13 +1,198 @@
-"""``latr``: the command-line interface."""
+"""``latr``: the command-line interface.
+
+``latr train``                 one run (plain or LATR) with its logs and saved agent
+``latr reproduce pendulum``    Fig. 3 and Table I of the paper (IV-A)
+``latr plot DIR``              figures of a run or a sweep directory
+``latr bench``                 per-frame learning latency against plain SB3 DQN
+``latr expert ...``            train and record the pendulum's expert teacher
+``latr robot ...``             the simulated humanoid of Section II
+"""
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
+from typing import Annotated, Any
+
 import typer
 
+from latr.core.teacher import Teacher
 from latr.robot.cli import app as robot_app
 
 app = typer.Typer(help="Learning with Active Teaching Request (LATR).", no_args_is_help=True)
 app.add_typer(robot_app, name="robot")
+reproduce_app = typer.Typer(help="Reproduce the paper's experiments.", no_args_is_help=True)
+app.add_typer(reproduce_app, name="reproduce")
+
+try:  # the expert's commands live with the expert
+    from latr.experiments.expert_cli import app as expert_app
+
+    app.add_typer(expert_app, name="expert")
+except ImportError:  # pragma: no cover
+    pass
+
+TEACHERS = "expert | recorded:PATH | policy:MODEL.zip | none"
+
+
+def _fail(message: str) -> None:
+    typer.secho(f"error: {message}", fg=typer.colors.RED, err=True)
+    raise typer.Exit(2)
+
+
+def _parse_ir(ir: str | None) -> float | None:
+    if ir is None or ir.lower() == "none":
+        return None
+    try:
+        value = math.inf if ir.lower() in ("inf", "infinity") else float(ir)
+    except ValueError:
+        _fail(f"--ir must be a number >= 0, 'inf' or 'none' (plain algorithm), got {ir!r}")
+    if not value >= 0:
+        _fail(f"--ir must be >= 0 (0 never asks, inf always asks), got {ir}")
+    return value
+
+
+def make_teacher(spec: str, env_id: str, seed: int) -> Teacher | None:
+    """A teacher from its command-line spelling (see ``TEACHERS``)."""
+    import gymnasium as gym
+
+    from latr.teachers.policy import PolicyTeacher
+    from latr.teachers.recorded import RecordedTeacher, default_pendulum_teacher
+
+    env = gym.make(env_id)
+    kind, _, arg = spec.partition(":")
+    if kind == "none":
+        return None
+    if kind == "expert":
+        if env_id != "latr/SparseCartPole-v0":
+            _fail(f"the shipped expert teaches latr/SparseCartPole-v0 only, not {env_id}")
+        return default_pendulum_teacher(env.observation_space, env.action_space)
+    if kind == "recorded" and arg:
+        return RecordedTeacher(arg, env.observation_space, env.action_space)
+    if kind == "policy" and arg:
+        from stable_baselines3 import DQN
+
+        if not Path(arg).is_file():
+            _fail(f"no model file {arg}")
+        return PolicyTeacher(DQN.load(arg), env_id, seed=seed)
+    _fail(f"unknown teacher {spec!r}; valid: {TEACHERS}")
+    return None
+
+
+@app.command()
+def train(
+    out: Annotated[Path, typer.Option(help="run directory (created)")],
+    env: Annotated[str, typer.Option(help="Gymnasium id")] = "latr/SparseCartPole-v0",
+    algo: Annotated[str, typer.Option(help="dqn | qrdqn | ddpg | td3 | sac")] = "dqn",
+    ir: Annotated[str | None, typer.Option(help="LATR's ir (number, inf); none = plain")] = "1.0",
+    seed: int = 0,
+    episodes: Annotated[int, typer.Option(min=1)] = 750,
+    teacher: Annotated[str, typer.Option(help=TEACHERS)] = "expert",
+    window: Annotated[int, typer.Option("--k", help="k of checkTeaching")] = 5,
+    interval: Annotated[int, typer.Option("--m", help="m: check every m-th episode")] = 5,
+    rule: Annotated[str, typer.Option(help="paper | sign_aware")] = "paper",
+    n_demo_ini: float = 10.0,
+    decay_ratio: Annotated[float, typer.Option(help="r_d")] = 2.0,
+) -> None:
+    """Train one run; writes episodes.csv, summary.json, agent/ and tb/ (TensorBoard)."""
+    from rich.progress import Progress
+
+    from latr.core.teacher import TeachingError
+    from latr.experiments.runner import TrainSpec, check_env_id, run_training
+    from latr.learners.sb3 import LATRConfig, LATRError, algorithm_class
+
+    try:
+        check_env_id(env)
+        algorithm_class(algo)
+        ir_value = _parse_ir(ir)
+        latr = (
+            None
+            if ir_value is None
+            else LATRConfig(window, ir_value, interval, rule, n_demo_ini, decay_ratio, seed=seed)  # type: ignore[arg-type]
+        )
+        the_teacher = make_teacher(teacher, env, seed) if latr is not None else None
+        spec = TrainSpec(env_id=env, algorithm=algo, latr=latr, seed=seed, episodes=episodes)
+        with Progress() as bar:
+            task = bar.add_task(f"{algo} ir={ir} seed={seed}", total=episodes)
+            summary = run_training(
+                spec, out, the_teacher, on_episode=lambda n: bar.update(task, completed=n)
+            )
+    except (LATRError, TeachingError, ValueError) as err:
+        _fail(str(err))
+    typer.echo(
+        f"{summary['episodes']} episodes, {summary['timesteps']} frames, "
+        f"mean reward {summary['mean_reward']:.3f}, success {summary['success_rate']}, "
+        f"requests {summary['requests']} -> {out}"
+    )
+
+
+@reproduce_app.command("pendulum")
+def reproduce_pendulum(
+    out: Annotated[Path, typer.Option(help="output directory (resumes what it holds)")],
+    quick: Annotated[bool, typer.Option(help="small version: 2 seeds x 40 episodes")] = False,
+    workers: Annotated[int | None, typer.Option(help="parallel processes (default: CPUs)")] = None,
+    seeds: Annotated[int | None, typer.Option(min=1, help="override the number of seeds")] = None,
+    episodes: Annotated[int | None, typer.Option(min=1, help="override episodes")] = None,
+    n_demo_ini: Annotated[float | None, typer.Option(help="override N_demo_ini")] = None,
+    decay_ratio: Annotated[float | None, typer.Option(help="override r_d")] = None,
+) -> None:
+    """DQN and LATR (ir = 0.5, 1, 10) on the sparse pendulum: fig3.png, table1.csv/.md."""
+    from dataclasses import replace
+
+    from latr.experiments.pendulum import PendulumSettings, reproduce, requests_summary
+
+    s = PendulumSettings.quick() if quick else PendulumSettings()
+    overrides: dict[str, Any] = {
+        "seeds": seeds,
+        "episodes": episodes,
+        "n_demo_ini": n_demo_ini,
+        "decay_ratio": decay_ratio,
+    }
+    s = replace(s, **{k: v for k, v in overrides.items() if v is not None})
+    try:
+        reproduce(out, s, workers=workers)
+    except ValueError as err:
+        _fail(str(err))
+    typer.echo(requests_summary(out, s))
+    typer.echo(f"wrote {out / 'fig3.png'}, {out / 'table1.csv'}, {out / 'table1.md'}")
+
+
+@app.command()
+def plot(
+    run_dir: Annotated[Path, typer.Argument(help="a run directory or a sweep directory")],
+    out: Annotated[Path | None, typer.Option(help="PNG path (default: RUN_DIR/*.png)")] = None,
+) -> None:
+    """Figures of a run (reward, requests, N_demo, estimator accuracy) or of a sweep."""
+    import json
+
+    from latr.experiments.plots import plot_run
+
+    if (run_dir / "settings.json").is_file():
+        from latr.experiments.pendulum import settings_from_dict, write_results
+
+        write_results(
+            run_dir, settings_from_dict(json.loads((run_dir / "settings.json").read_text()))
+        )
+        typer.echo(f"wrote {run_dir / 'fig3.png'} and {run_dir / 'table1.md'}")
+        return
+    try:
+        path = plot_run(run_dir, out)
+    except (FileNotFoundError, ValueError) as err:
+        _fail(str(err))
+    typer.echo(f"wrote {path}")
+
+
+@app.command()
+def bench(
+    frames: Annotated[int, typer.Option(min=10)] = 2000,
+    warmup: Annotated[int, typer.Option(min=100)] = 1000,
+) -> None:
+    """Per-frame latency (act + store + update + N_demo updates) beside plain SB3 DQN."""
+    from latr.experiments.bench import BenchConfig, format_bench, run_bench
+
+    typer.echo(f"measuring {frames} frames per variant after {warmup} warm-up frames ...")
+    rows = run_bench(BenchConfig(frames=frames, warmup=warmup))
+    typer.echo(format_bench(rows))
+    typer.echo("paper's budget: 20 ms per frame (50 Hz); 'in 20 ms' judges the 99th percentile")
 
 
 def main() -> None:

@@ -159,17 +159,18 @@ class DemonstrationBuffer:
 
     # ---- persistence ---------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
-        """Write the buffer to an ``.npz`` file atomically (temp file, then rename)."""
+        """Write the used rows to a compressed ``.npz`` file atomically (temp file, rename)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
         try:
             with os.fdopen(fd, "wb") as f:
-                np.savez(
+                n = len(self)
+                np.savez_compressed(
                     f,
-                    **{k: getattr(self, k) for k in _FIELDS},
-                    hidden_actions=self.hidden_actions,
-                    hidden_known=self.hidden_known,
+                    **{k: getattr(self, k)[:n] for k in _FIELDS},
+                    hidden_actions=self.hidden_actions[:n],
+                    hidden_known=self.hidden_known[:n],
                     meta=np.array(
                         [
                             self.capacity,
@@ -199,12 +200,14 @@ class DemonstrationBuffer:
         capacity, pos, full, labelled, n_demo = (int(v) for v in data["meta"])
         obs = data["observations"]
         buf = cls(capacity, obs.shape[1:], data["actions"].shape[1:], data["actions"].dtype)
-        for k in _FIELDS:
-            if data[k].shape[0] != capacity:
-                raise TeachingError(f"demonstration buffer {path}: {k} has {data[k].shape[0]} rows")
-            getattr(buf, k)[...] = data[k]
-        buf.hidden_actions[...] = data.get("hidden_actions", buf.hidden_actions)
-        buf.hidden_known[...] = data.get("hidden_known", buf.hidden_known)
+        n = capacity if full else pos
+        for k in (*_FIELDS, "hidden_actions", "hidden_known"):
+            if k in data and data[k].shape[0] != n:
+                raise TeachingError(
+                    f"demonstration buffer {path}: {k} has {data[k].shape[0]} rows, expected {n}"
+                )
+            if k in data:
+                getattr(buf, k)[:n] = data[k]
         buf.pos, buf.full, buf.labelled, buf.n_demonstrations = (
             pos,
             bool(full),

@@ -45,7 +45,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -473,11 +473,10 @@ class LATRMixin(OffPolicyAlgorithm):
             log("estimator/demo_accuracy", rec.demo_accuracy)
 
 
-Algo = TypeVar("Algo", bound=OffPolicyAlgorithm)
 _LATR_CLASSES: dict[type, type] = {}
 
 
-def latr_class(base: type[Algo]) -> type[Algo]:
+def latr_class(base: type[OffPolicyAlgorithm]) -> type[Any]:
     """The LATR version of an SB3 off-policy algorithm class (cached, picklable by name)."""
     if not (isinstance(base, type) and issubclass(base, OffPolicyAlgorithm)):
         raise LATRError(f"{base!r} is not a Stable-Baselines3 off-policy algorithm class")
@@ -492,7 +491,13 @@ def latr_class(base: type[Algo]) -> type[Algo]:
     return _LATR_CLASSES[base]
 
 
-LATRDQN = latr_class(DQN)
+class LATRDQN(LATRMixin, DQN):
+    """DQN with LATR: the paper's learner (IV-A, IV-B, IV-C)."""
+
+    latr_base = DQN
+
+
+_LATR_CLASSES[DQN] = LATRDQN
 
 
 def _algorithms() -> dict[str, type[OffPolicyAlgorithm]]:

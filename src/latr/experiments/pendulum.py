@@ -1,0 +1,393 @@
+"""Reproduction of the inverted-pendulum experiment (paper IV-A: Fig. 3 and Table I).
+
+DQN and LATR with ir in {0.5, 1.0, 10.0}, 10 seeds x 750 episodes each, on
+``latr/SparseCartPole-v0`` (+1 at the end of an episode that stood >= 195 of 200 frames, -1
+otherwise). LATR's teacher is the shipped record of a trained expert
+(:func:`latr.teachers.recorded.default_pendulum_teacher`).
+
+Output directory layout::
+
+    DIR/settings.json                    the settings of the sweep
+    DIR/runs/<algo>/seed<N>/             one run (see latr.experiments.runner), resumable
+    DIR/fig3.png                         mean +- 1 sigma learning curves (Fig. 3)
+    DIR/table1.csv, DIR/table1.md        average teaching requests beside the paper's (Table I)
+
+Runs go to parallel worker processes; a finished run is saved at once and skipped when the
+command is run again, so an interrupted reproduction resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import queue
+from collections.abc import Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from latr.core.estimator import EstimatorConfig
+from latr.experiments.runner import DQNSettings, TrainSpec, read_episodes, write_text_atomic
+from latr.learners.sb3 import LATRConfig
+
+ENV_ID = "latr/SparseCartPole-v0"
+PAPER_REQUESTS = {"dqn": 0.0, "latr_ir0.5": 1.6, "latr_ir1.0": 59.3, "latr_ir10.0": 148.0}
+"""Table I of the paper: average number of teaching requests over 10 sets of 750 episodes."""
+
+
+@dataclass(frozen=True)
+class PendulumSettings:
+    """The sweep of paper IV-A.
+
+    Attributes:
+        episodes: episodes per run (paper: 750).
+        seeds: runs per algorithm (paper: 10 sets).
+        irs: LATR's improve thresholds (paper: 0.5, 1.0, 10.0).
+        include_dqn: also run the plain DQN baseline.
+        window: k (paper: 5).
+        interval: m (paper: 5).
+        rule: checkTeaching's rule (``"paper"`` reproduces Table I).
+        n_demo_ini: N_demo_ini (not in the paper; see docs/results/pendulum/sensitivity.md).
+        decay_ratio: r_d (not in the paper).
+        dqn: the shared Q-learning settings (paper: 150-150 tanh, gamma 0.95, eps 0.2, Adam 1e-3).
+        estimator: the action estimator (paper: 100 ReLU, Adam 1e-3).
+        first_seed: seed of the first run; run i uses first_seed + i.
+    """
+
+    episodes: int = 750
+    seeds: int = 10
+    irs: tuple[float, ...] = (0.5, 1.0, 10.0)
+    include_dqn: bool = True
+    window: int = 5
+    interval: int = 5
+    rule: str = "paper"
+    n_demo_ini: float = 10.0
+    decay_ratio: float = 2.0
+    dqn: DQNSettings = field(default_factory=DQNSettings)
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    first_seed: int = 0
+
+    @classmethod
+    def quick(cls) -> PendulumSettings:
+        """A small version for CI and the demo: 2 seeds x 40 episodes, updates from frame 200."""
+        return cls(episodes=40, seeds=2, dqn=replace(DQNSettings(), learning_starts=200))
+
+    def latr_config(self, ir: float, seed: int) -> LATRConfig:
+        """LATR's parameters for one run."""
+        return LATRConfig(
+            window=self.window,
+            improve_threshold=ir,
+            interval=self.interval,
+            rule=self.rule,  # type: ignore[arg-type]
+            n_demo_ini=self.n_demo_ini,
+            decay_ratio=self.decay_ratio,
+            estimator=replace(self.estimator, seed=seed),
+            seed=seed,
+        )
+
+    def runs(self) -> list[RunKey]:
+        """All runs, seed-major so that partial results cover every algorithm."""
+        algos = (["dqn"] if self.include_dqn else []) + [algo_name(ir) for ir in self.irs]
+        return [RunKey(a, self.first_seed + i) for i in range(self.seeds) for a in algos]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able form."""
+        return asdict(self)
+
+
+def settings_from_dict(d: dict[str, Any]) -> PendulumSettings:
+    """Inverse of :meth:`PendulumSettings.to_dict` (reads ``settings.json``)."""
+    d = dict(d)
+    d["irs"] = tuple(d["irs"])
+    dqn = dict(d["dqn"])
+    dqn["net_arch"] = tuple(dqn["net_arch"])
+    d["dqn"] = DQNSettings(**dqn)
+    d["estimator"] = EstimatorConfig(**d["estimator"])
+    return PendulumSettings(**d)
+
+
+def algo_name(ir: float | None) -> str:
+    """Directory and table name of an algorithm: ``dqn`` or ``latr_ir<ir>``."""
+    return "dqn" if ir is None else f"latr_ir{float(ir)}"
+
+
+@dataclass(frozen=True)
+class RunKey:
+    """One run of the sweep."""
+
+    algo: str
+    seed: int
+
+    @property
+    def ir(self) -> float | None:
+        """LATR's ir, None for DQN."""
+        return None if self.algo == "dqn" else float(self.algo.removeprefix("latr_ir"))
+
+    def directory(self, out: Path) -> Path:
+        """The run's directory under the sweep's ``out``."""
+        return out / "runs" / self.algo / f"seed{self.seed}"
+
+
+def _run_worker(
+    key: RunKey, settings: PendulumSettings, out: str, progress: Any | None
+) -> dict[str, Any]:
+    """Worker process body: one run of the sweep."""
+    from latr.experiments.runner import run_training
+    from latr.teachers.recorded import default_pendulum_teacher
+
+    ir = key.ir
+    spec = TrainSpec(
+        env_id=ENV_ID,
+        algorithm="dqn",
+        latr=None if ir is None else settings.latr_config(ir, key.seed),
+        seed=key.seed,
+        episodes=settings.episodes,
+        dqn=settings.dqn,
+    )
+    teacher = None if ir is None else default_pendulum_teacher()
+
+    def report(n: int) -> None:
+        if progress is not None:
+            progress.put((key.algo, key.seed, n))
+
+    return run_training(spec, key.directory(Path(out)), teacher=teacher, on_episode=report)
+
+
+def reproduce(
+    out: str | Path,
+    settings: PendulumSettings | None = None,
+    workers: int | None = None,
+    show_progress: bool = True,
+) -> Path:
+    """Run (or resume) the sweep and write Fig. 3 and Table I into ``out``.
+
+    Args:
+        out: output directory.
+        settings: the sweep (default: the paper's).
+        workers: parallel processes (default: the number of CPUs).
+        show_progress: draw rich progress bars.
+    """
+    settings = settings or PendulumSettings()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    settings_file = out / "settings.json"
+    if settings_file.exists():
+        old = json.loads(settings_file.read_text())
+        if old != json.loads(json.dumps(settings.to_dict())):
+            raise ValueError(
+                f"{out} holds a sweep with other settings ({settings_file}); choose another --out "
+                "or remove it"
+            )
+    else:
+        write_text_atomic(settings_file, json.dumps(settings.to_dict(), indent=2))
+    todo = [k for k in settings.runs() if not (k.directory(out) / "summary.json").exists()]
+    if todo:
+        _run_all(todo, settings, out, workers or os.cpu_count() or 1, show_progress)
+    write_results(out, settings)
+    return out
+
+
+def _run_all(
+    todo: Sequence[RunKey],
+    settings: PendulumSettings,
+    out: Path,
+    workers: int,
+    show_progress: bool,
+) -> None:
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    ctx = mp.get_context("spawn")
+    manager = ctx.Manager()
+    progress_q = manager.Queue()
+    columns = ("{task.description}", BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    with (
+        Progress(*columns, disable=not show_progress) as bar,
+        ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool,
+    ):
+        total = bar.add_task(f"{len(todo)} runs", total=len(todo) * settings.episodes)
+        tasks: dict[tuple[str, int], Any] = {}
+        done_eps: dict[tuple[str, int], int] = {}
+        futures: dict[Future[dict[str, Any]], RunKey] = {
+            pool.submit(_run_worker, k, settings, str(out), progress_q): k for k in todo
+        }
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+            while True:
+                try:
+                    algo, seed, n = progress_q.get_nowait()
+                except queue.Empty:
+                    break
+                key = (algo, seed)
+                if key not in tasks:
+                    tasks[key] = bar.add_task(f"  {algo} seed {seed}", total=settings.episodes)
+                bar.update(tasks[key], completed=n)
+                bar.advance(total, n - done_eps.get(key, 0))
+                done_eps[key] = n
+            for fut in finished:
+                k = futures[fut]
+                fut.result()  # re-raise a worker's error
+                if (k.algo, k.seed) in tasks:
+                    bar.remove_task(tasks.pop((k.algo, k.seed)))
+    manager.shutdown()
+
+
+# ---- results -----------------------------------------------------------------------------
+def load_sweep(out: Path, settings: PendulumSettings) -> dict[str, list[dict[str, np.ndarray]]]:
+    """Per algorithm, the episode columns of each finished run."""
+    res: dict[str, list[dict[str, np.ndarray]]] = {}
+    for key in settings.runs():
+        d = key.directory(out)
+        if (d / "summary.json").exists():
+            res.setdefault(key.algo, []).append(read_episodes(d))
+    return res
+
+
+def write_results(out: Path, settings: PendulumSettings) -> None:
+    """Write ``fig3.png``, ``table1.csv`` and ``table1.md`` from the finished runs in ``out``."""
+    sweep = load_sweep(out, settings)
+    if not sweep:
+        return
+    rows = table1_rows(sweep, settings)
+    header = list(rows[0])
+    write_text_atomic(
+        out / "table1.csv",
+        "\n".join([",".join(header), *(",".join(str(r[h]) for h in header) for r in rows)]) + "\n",
+    )
+    write_text_atomic(out / "table1.md", table1_markdown(rows, settings))
+    plot_fig3(sweep, settings, out / "fig3.png")
+
+
+def table1_rows(
+    sweep: dict[str, list[dict[str, np.ndarray]]], settings: PendulumSettings
+) -> list[dict[str, Any]]:
+    """One row per algorithm: requests (mean, sigma) beside the paper's, and success rates."""
+    rows = []
+    for algo in dict.fromkeys(k.algo for k in settings.runs()):
+        runs = sweep.get(algo, [])
+        req = [np.nansum(r["requested"]) if "requested" in r else 0.0 for r in runs]
+        succ = [np.nanmean(r["success"]) for r in runs]
+        last = [np.nanmean(r["success"][-100:]) for r in runs]
+        rows.append(
+            {
+                "algorithm": algo,
+                "runs": len(runs),
+                "requests_mean": _r(np.mean(req)) if runs else "",
+                "requests_std": _r(np.std(req)) if runs else "",
+                "paper_requests": PAPER_REQUESTS.get(algo, ""),
+                "success_rate": _r(np.mean(succ)) if runs else "",
+                "success_last100": _r(np.mean(last)) if runs else "",
+            }
+        )
+    return rows
+
+
+def _r(x: float) -> float:
+    return round(float(x), 3)
+
+
+def table1_markdown(rows: list[dict[str, Any]], settings: PendulumSettings) -> str:
+    """Table I as Markdown, measured beside the paper's."""
+    lines = [
+        "# Table I: average number of teaching requests",
+        "",
+        f"{settings.seeds} seeds x {settings.episodes} episodes planned per algorithm; "
+        "`runs` is how many have finished.",
+        "",
+        "| algorithm | runs | requests (measured, mean +- sd) | requests (paper) "
+        "| success rate (all episodes) | success rate (last 100) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        req = f"{r['requests_mean']} +- {r['requests_std']}" if r["runs"] else "-"
+        lines.append(
+            f"| {r['algorithm']} | {r['runs']} | {req} | {r['paper_requests']} "
+            f"| {r['success_rate']} | {r['success_last100']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def moving_average(x: np.ndarray, window: int) -> np.ndarray:
+    """Trailing mean over up to ``window`` values, same length as ``x``."""
+    c = np.cumsum(np.insert(np.asarray(x, dtype=float), 0, 0.0))
+    n = np.arange(1, len(x) + 1)
+    lo = np.maximum(0, n - window)
+    return (c[n] - c[lo]) / (n - lo)
+
+
+def plot_fig3(
+    sweep: dict[str, list[dict[str, np.ndarray]]],
+    settings: PendulumSettings,
+    path: Path,
+    smooth: int = 10,
+) -> None:
+    """Fig. 3: mean +- 1 sigma over seeds of the episode reward (moving average), per algorithm."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [2, 1]})
+    for algo, runs in sweep.items():
+        n = min(len(r["reward"]) for r in runs)
+        curves = np.stack([moving_average(r["reward"][:n], smooth) for r in runs])
+        mean, sd = curves.mean(axis=0), curves.std(axis=0)
+        ep = np.arange(1, n + 1)
+        label = "DQN" if algo == "dqn" else f"LATR (ir={algo.removeprefix('latr_ir')})"
+        (line,) = ax.plot(ep, mean, lw=2, label=f"{label}, {len(runs)} runs")
+        ax.fill_between(ep, mean - sd, mean + sd, color=line.get_color(), alpha=0.2)
+        if algo != "dqn":
+            req = np.stack([np.nancumsum(r["requested"][:n]) for r in runs]).mean(axis=0)
+            ax2.plot(ep, req, color=line.get_color(), lw=2, label=label)
+    ax.set(
+        xlabel="episode",
+        ylabel=f"reward (moving average over {smooth} episodes)",
+        ylim=(-1.05, 1.05),
+        title="Inverted pendulum: learning curves (mean ± 1σ over seeds)",
+    )
+    ax.legend(loc="lower right")
+    ax.grid(alpha=0.3)
+    paper = ", ".join(
+        f"{k.removeprefix('latr_')}: {v}" for k, v in PAPER_REQUESTS.items() if k != "dqn"
+    )
+    ax2.set(
+        xlabel="episode",
+        ylabel="teaching requests (cumulative, mean)",
+        title=f"Requests (paper's totals: {paper})",
+    )
+    ax2.title.set_fontsize(9)
+    ax2.grid(alpha=0.3)
+    ax2.legend(loc="upper left")
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def requests_summary(out: Path, settings: PendulumSettings) -> str:
+    """Table I as plain text for the terminal."""
+    sweep = load_sweep(out, settings)
+    rows = table1_rows(sweep, settings) if sweep else []
+    return (
+        "\n".join(
+            f"{r['algorithm']:>12}: runs {r['runs']:>2}, requests {r['requests_mean']} "
+            f"(paper {r['paper_requests']}), success {r['success_rate']}"
+            for r in rows
+        )
+        or "no finished runs"
+    )
+
+
+__all__ = [
+    "PAPER_REQUESTS",
+    "PendulumSettings",
+    "RunKey",
+    "algo_name",
+    "reproduce",
+    "write_results",
+]

@@ -1,0 +1,59 @@
+"""Figures of one training run (``latr plot RUN_DIR``)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from latr.experiments.runner import read_episodes
+
+
+def plot_run(run_dir: str | Path, out: str | Path | None = None, smooth: int = 10) -> Path:
+    """Reward (moving average), teaching requests, N_demo and estimator accuracy per episode.
+
+    Args:
+        run_dir: a run directory (with ``episodes.csv``).
+        out: PNG path (default ``run_dir/run.png``).
+        smooth: moving-average window [episodes].
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from latr.experiments.pendulum import moving_average
+
+    run_dir = Path(run_dir)
+    cols = read_episodes(run_dir)
+    path = Path(out) if out is not None else run_dir / "run.png"
+    ep = cols["episode"]
+    latr = "requested" in cols and not np.all(np.isnan(cols["requested"]))
+    fig, axes = plt.subplots(3 if latr else 1, 1, figsize=(9, 8 if latr else 3.5), sharex=True)
+    axes = np.atleast_1d(axes)
+    axes[0].plot(ep, cols["reward"], ".", ms=2, alpha=0.4, label="episode reward")
+    axes[0].plot(
+        ep, moving_average(cols["reward"], smooth), lw=2, label=f"moving average ({smooth})"
+    )
+    axes[0].set(ylabel="reward", title=f"{run_dir}")
+    axes[0].legend(loc="lower right")
+    if latr:
+        axes[1].plot(ep, np.nancumsum(cols["requested"]), label="teaching requests (cumulative)")
+        axes[1].plot(ep, cols["n_demo"], label="N_demo", alpha=0.7)
+        axes[1].legend(loc="upper left")
+        axes[2].plot(ep, cols["estimator_score"], label="estimator, held-out replay")
+        if not np.all(np.isnan(cols["demo_accuracy"])):
+            axes[2].plot(ep, cols["demo_accuracy"], label="estimator, demonstration labels")
+        axes[2].set(ylabel="accuracy / R²", ylim=(0, 1.02))
+        axes[2].legend(loc="lower right")
+    axes[-1].set(xlabel="episode")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path

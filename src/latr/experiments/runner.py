@@ -1,0 +1,300 @@
+"""One training run, plain or LATR, with its per-episode log.
+
+Used by ``latr train`` and by the reproductions.
+
+A run directory holds ``episodes.csv`` (one row per episode), ``summary.json`` (written last:
+its presence marks a finished run), ``agent/`` (the trained agent, LATR's demonstration buffer
+included) and ``tb/`` (TensorBoard logs). Everything is written to temporary names and moved
+into place, so an interrupted run leaves no half-written result behind.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+import latr.envs  # noqa: F401  (registers the project's environments)
+from latr.core.teacher import Teacher
+from latr.learners.sb3 import (
+    LATRConfig,
+    LATRError,
+    LATRMixin,
+    algorithm_class,
+    latr_class,
+    learn_episodes,
+    save_agent,
+)
+
+EPISODE_COLUMNS = (
+    "episode",
+    "reward",
+    "length",
+    "success",
+    "timesteps",
+    "requested",
+    "taught",
+    "n_demo",
+    "demo_transitions",
+    "estimator_score",
+    "demo_accuracy",
+    "wall_time",
+)
+"""Columns of ``episodes.csv``; teaching columns are empty for a plain algorithm."""
+
+
+@dataclass(frozen=True)
+class DQNSettings:
+    """The learner's DQN (paper IV-A-1) and the settings the paper leaves open.
+
+    Attributes:
+        net_arch: Q-network hidden layers (paper: 150-150).
+        activation: hidden activation (paper: tanh).
+        gamma: discount factor (paper: 0.95).
+        epsilon: constant epsilon of epsilon-greedy exploration (paper: 0.2).
+        learning_rate: Adam's learning rate (paper: 1e-3).
+        batch_size: minibatch size (not in the paper).
+        buffer_size: replay capacity (not in the paper; larger than a 750-episode run, so
+            nothing is forgotten).
+        learning_starts: frames before the first update (not in the paper).
+        target_update_interval: frames between target-network copies (not in the paper).
+        train_freq: frames between updates; 1 = every frame, as Algorithm 1 line 14.
+        gradient_steps: updates per training call.
+    """
+
+    net_arch: tuple[int, ...] = (150, 150)
+    activation: str = "tanh"
+    gamma: float = 0.95
+    epsilon: float = 0.2
+    learning_rate: float = 1e-3
+    batch_size: int = 32
+    buffer_size: int = 200_000
+    learning_starts: int = 500
+    target_update_interval: int = 100
+    train_freq: int = 1
+    gradient_steps: int = 1
+
+    def sb3_kwargs(self, seed: int) -> dict[str, Any]:
+        """Keyword arguments of SB3's ``DQN`` for these settings."""
+        activations = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
+        if self.activation not in activations:
+            raise LATRError(f"activation {self.activation!r} unknown; valid: {sorted(activations)}")
+        return {
+            "policy_kwargs": {
+                "net_arch": list(self.net_arch),
+                "activation_fn": activations[self.activation],
+            },
+            "gamma": self.gamma,
+            "learning_rate": self.learning_rate,
+            # constant epsilon: SB3's linear schedule from eps to eps
+            "exploration_initial_eps": self.epsilon,
+            "exploration_final_eps": self.epsilon,
+            "exploration_fraction": 1e-9,
+            "batch_size": self.batch_size,
+            "buffer_size": self.buffer_size,
+            "learning_starts": self.learning_starts,
+            "target_update_interval": self.target_update_interval,
+            "train_freq": self.train_freq,
+            "gradient_steps": self.gradient_steps,
+            "seed": seed,
+            "verbose": 0,
+        }
+
+
+@dataclass(frozen=True)
+class TrainSpec:
+    """What one run trains.
+
+    Attributes:
+        env_id: a registered Gymnasium id.
+        algorithm: an SB3 off-policy algorithm name (``dqn`` ...).
+        latr: LATR's parameters, or None for the plain algorithm.
+        seed: seed of the algorithm, the environment and LATR.
+        episodes: M, episodes to run.
+        dqn: the DQN settings (used when ``algorithm == "dqn"``).
+        algo_kwargs: extra keyword arguments of the SB3 class (other algorithms).
+        tensorboard: write TensorBoard logs.
+        save_agent: save the trained agent into ``agent/``.
+    """
+
+    env_id: str
+    algorithm: str = "dqn"
+    latr: LATRConfig | None = None
+    seed: int = 0
+    episodes: int = 750
+    dqn: DQNSettings = field(default_factory=DQNSettings)
+    algo_kwargs: dict[str, Any] = field(default_factory=dict)
+    tensorboard: bool = True
+    save_agent: bool = True
+
+
+class EpisodeRecorder(BaseCallback):
+    """Records reward, length, success and time of every finished episode."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.rows: list[dict[str, Any]] = []
+        self.t0 = time.perf_counter()
+        self._ret = 0.0
+        self._len = 0
+
+    def _on_step(self) -> bool:
+        self._ret += float(self.locals["rewards"][0])
+        self._len += 1
+        if self.locals["dones"][0]:
+            info = self.locals["infos"][0]
+            success = info.get("is_success")
+            self.rows.append(
+                {
+                    "episode": len(self.rows) + 1,
+                    "reward": self._ret,
+                    "length": self._len,
+                    "success": "" if success is None else int(bool(success)),
+                    "timesteps": self.num_timesteps,
+                    "wall_time": round(time.perf_counter() - self.t0, 3),
+                }
+            )
+            self._ret, self._len = 0.0, 0
+        return True
+
+
+def check_env_id(env_id: str) -> None:
+    """Raise :class:`LATRError` naming the registered ids if ``env_id`` is unknown."""
+    if env_id not in gym.registry:
+        ours = sorted(k for k in gym.registry if k.startswith("latr/"))
+        raise LATRError(
+            f"unknown environment id {env_id!r}; this project's: {', '.join(ours)} "
+            f"(any registered Gymnasium id works, e.g. CartPole-v1)"
+        )
+
+
+def build_model(spec: TrainSpec, env: gym.Env, teacher: Teacher | None) -> OffPolicyAlgorithm:
+    """The SB3 model of ``spec``: plain, or its LATR version with ``teacher``."""
+    base = algorithm_class(spec.algorithm)
+    kwargs = (
+        spec.dqn.sb3_kwargs(spec.seed)
+        if spec.algorithm.lower() == "dqn"
+        else {"seed": spec.seed, "verbose": 0}
+    )
+    kwargs.update(spec.algo_kwargs)
+    if spec.latr is None:
+        if teacher is not None:
+            raise LATRError("a teacher was given for a plain (non-LATR) run")
+        return base("MlpPolicy", env, **kwargs)
+    return latr_class(base)("MlpPolicy", env, latr_config=spec.latr, teacher=teacher, **kwargs)
+
+
+def run_training(
+    spec: TrainSpec,
+    out_dir: str | Path,
+    teacher: Teacher | None = None,
+    on_episode: Callable[[int], None] | None = None,
+) -> dict[str, Any]:
+    """Train one run and write its directory; returns the summary (also ``summary.json``).
+
+    Args:
+        spec: what to train.
+        out_dir: the run directory (created).
+        teacher: LATR's teacher (required when ``spec.latr`` is set, unless teaching is meant
+            never to happen).
+        on_episode: called with the number of finished episodes (progress display).
+    """
+    check_env_id(spec.env_id)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(1)
+    env = gym.make(spec.env_id)
+    model = build_model(spec, env, teacher)
+    if spec.tensorboard:
+        from stable_baselines3.common.logger import configure
+
+        model.set_logger(configure(str(out / "tb"), ["tensorboard"]))
+    recorder = EpisodeRecorder()
+    t0 = time.perf_counter()
+    learn_episodes(model, spec.episodes, callback=recorder, on_episode=on_episode, log_interval=10)
+    wall = time.perf_counter() - t0
+    rows = recorder.rows
+    if isinstance(model, LATRMixin):
+        for row, rec in zip(rows, model.latr.history, strict=True):
+            row.update(
+                requested=int(rec.requested),
+                taught=int(rec.taught),
+                n_demo=rec.n_demo,
+                demo_transitions=rec.demo_transitions,
+                estimator_score=_fmt(rec.estimator_score),
+                demo_accuracy=_fmt(rec.demo_accuracy),
+            )
+    write_text_atomic(out / "episodes.csv", episodes_csv(rows))
+    if spec.save_agent:
+        save_agent(model, out / "agent")
+    rewards = np.array([r["reward"] for r in rows], dtype=float)
+    successes = [r["success"] for r in rows if r["success"] != ""]
+    summary: dict[str, Any] = {
+        "env_id": spec.env_id,
+        "algorithm": spec.algorithm,
+        "latr": None if spec.latr is None else spec.latr.to_dict(),
+        "seed": spec.seed,
+        "episodes": len(rows),
+        "timesteps": int(model.num_timesteps),
+        "updates": int(getattr(model, "_n_updates", 0)),
+        "wall_time_s": round(wall, 2),
+        "mean_reward": float(rewards.mean()) if len(rows) else math.nan,
+        "success_rate": float(np.mean(successes)) if successes else None,
+        "requests": model.latr.n_requests if isinstance(model, LATRMixin) else 0,
+        "taught": model.latr.n_taught if isinstance(model, LATRMixin) else 0,
+        "dqn": asdict(spec.dqn) if spec.algorithm.lower() == "dqn" else None,
+        "teacher": getattr(teacher, "source", type(teacher).__name__) if teacher else None,
+    }
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=2))
+    env.close()
+    return summary
+
+
+def _fmt(x: float | None) -> str | float:
+    return "" if x is None or (isinstance(x, float) and math.isnan(x)) else round(x, 4)
+
+
+def episodes_csv(rows: list[dict[str, Any]]) -> str:
+    """The text of ``episodes.csv`` for recorded rows."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=EPISODE_COLUMNS, restval="")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()
+
+
+def read_episodes(path: str | Path) -> dict[str, np.ndarray]:
+    """Columns of an ``episodes.csv`` as float arrays (empty cells -> NaN)."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "episodes.csv"
+    if not path.is_file():
+        raise FileNotFoundError(f"no episodes.csv at {path}; is this a run directory?")
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        raise ValueError(f"{path} holds no episodes")
+    return {
+        k: np.array([float(r[k]) if r.get(k, "") != "" else math.nan for r in rows])
+        for k in rows[0]
+    }
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
