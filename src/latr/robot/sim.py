@@ -71,8 +71,9 @@ class SimConfig:
     seed's generator)."""
     force_noise: float = 0.0
     """Std of white noise added to the wrist forces of each observation [N]."""
-    settle_ticks: int = 0
-    """Ticks simulated at reset with the plan's first sample held, before time 0."""
+    settle_ticks: int = 150
+    """Ticks simulated at reset with the servos holding the plan's first sample (0.3 s), before
+    time 0, so that a plan whose first posture is not the settled keyframe starts at rest."""
 
 
 class FrameObservation(NamedTuple):
@@ -115,7 +116,7 @@ class TickRecord(NamedTuple):
     Attributes:
         time: [s]. f_act: filtered reaction forces, world ``[2, 3]`` [N]. f_target: target
         ``[2, 3]`` [N]. cop: ``[2]`` [m]. cop_margin: [m]. com_shift: ``[2]`` [m].
-        hand_offset: ``[2, 3]`` [m].
+        hand_offset: ``[2, 3]`` [m]. tool_pos: tool edge position ``[3]`` [m].
     """
 
     time: float
@@ -125,6 +126,7 @@ class TickRecord(NamedTuple):
     cop_margin: float
     com_shift: np.ndarray
     hand_offset: np.ndarray
+    tool_pos: np.ndarray
 
 
 def _tool_pose(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
@@ -401,6 +403,11 @@ class ToolSim:
                             cop_margin=margin,
                             com_shift=out.com_shift,
                             hand_offset=out.hand_offset,
+                            tool_pos=(
+                                d.site_xpos[self._edge_site].copy()
+                                if self._edge_site >= 0
+                                else np.zeros(3)
+                            ),
                         )
                     )
                 if reason:

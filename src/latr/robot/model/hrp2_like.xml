@@ -24,11 +24,11 @@
       <site group="4" size="0.01"/>
       <default class="leg">
         <joint armature="0.35" damping="1.0"/>
-        <position kp="3000" kv="40"/>
+        <position kp="3000" kv="300"/>
       </default>
       <default class="chest">
         <joint armature="0.35" damping="1.0"/>
-        <position kp="3000" kv="40"/>
+        <position kp="3000" kv="300"/>
       </default>
       <default class="head">
         <joint armature="0.02" damping="0.1"/>
@@ -36,11 +36,11 @@
       </default>
       <default class="arm">
         <joint armature="0.12" damping="0.5"/>
-        <position kp="900" kv="12"/>
+        <position kp="900" kv="60"/>
       </default>
       <default class="wrist">
         <joint armature="0.05" damping="0.2"/>
-        <position kp="300" kv="4"/>
+        <position kp="300" kv="30"/>
       </default>
       <default class="gripper">
         <joint armature="0.01" damping="0.05"/>

@@ -43,13 +43,22 @@
     <geom name="floor" type="plane" size="0 0 0.05" material="floor" contype="1" conaffinity="3"
           friction="1.0 0.02 0.001"/>
 
-    <body name="bench" pos="0.62 0 0.375">
-      <geom name="bench" type="box" size="0.22 0.45 0.375" material="bench" contype="2"
-            conaffinity="2"/>
+    <!-- workbench: 0.75 m high table (top 0.44 x 0.7 m); only the top collides -->
+    <body name="bench" pos="0.55 0 0">
+      <geom name="bench" type="box" size="0.22 0.35 0.02" pos="0 0 0.73" material="bench"
+            contype="2" conaffinity="2"/>
+      <geom type="box" size="0.025 0.025 0.355" pos="0.19 0.32 0.355" material="bench"
+            contype="0" conaffinity="0"/>
+      <geom type="box" size="0.025 0.025 0.355" pos="0.19 -0.32 0.355" material="bench"
+            contype="0" conaffinity="0"/>
+      <geom type="box" size="0.025 0.025 0.355" pos="-0.19 0.32 0.355" material="bench"
+            contype="0" conaffinity="0"/>
+      <geom type="box" size="0.025 0.025 0.355" pos="-0.19 -0.32 0.355" material="bench"
+            contype="0" conaffinity="0"/>
     </body>
     <body name="wood" pos="0.40 0 0.7725">
       <geom name="wood" type="box" size="0.0225 0.15 0.0225" material="wood" contype="2"
-            conaffinity="2" friction="0.35 0.005 0.0001" solref="0.004 1" solimp="0.95 0.99 0.001"/>
+            conaffinity="2" friction="0.35 0.005 0.0001" solref="0.01 1" solimp="0.9 0.95 0.001"/>
       <site name="wood_top" pos="0 0 0.0225" size="0.005"/>
     </body>
 
@@ -57,8 +66,8 @@
     <body name="tool" pos="0.40 0 0.795">
       <freejoint name="tool"/>
       <geom name="blade" type="box" size="0.15 0.0015 0.012" pos="0 0 0.012" material="steel"
-            contype="2" conaffinity="2" mass="0.08" friction="0.35 0.005 0.0001" solref="0.004 1"
-            solimp="0.95 0.99 0.001"/>
+            contype="2" conaffinity="2" mass="0.08" friction="0.35 0.005 0.0001" solref="0.01 1"
+            solimp="0.9 0.95 0.001"/>
       <geom name="frame_top" type="capsule" fromto="-0.15 0 0.105 0.15 0 0.105" size="0.007"
             material="steel" contype="0" conaffinity="0" mass="0.12"/>
       <geom name="frame_front" type="capsule" fromto="0.15 0 0.01 0.15 0 0.105" size="0.007"
@@ -82,7 +91,7 @@
     <weld name="grip_l" site1="lhand_tool" site2="tool_grip_l" solref="0.004 1"/>
   </equality>
   <keyframe>
-    <key name="stand" qpos="-0.0116399 0.00180026 0.597794 0.999992 5.3236e-05 -0.00393508 4.28472e-05 1.82443e-05 -0.0449816 -0.620153 1.20922 -0.581077 0.0446099 -1.82543e-05 0.0374905 -0.620562 1.21002 -0.581474 -0.0373474 -0.123244 0.230283 0.00130041 0.0376155 0.116778 -0.0500593 0.888854 -1.69495 0.0563982 -0.194201 -0.000469472 -0.281459 -0.173811 -0.441068 -1.48046 -0.0100671 -0.0721043 0.000402688 0.396396 9.07784e-05 0.795154 0.999991 -0.000372872 -0.00408867 0.000504057"
+    <key name="stand" qpos="-0.0114192 0.00179605 0.597808 0.999993 5.52174e-05 -0.0038262 7.15363e-06 1.96748e-05 -0.044967 -0.620193 1.20915 -0.581177 0.0445961 -1.61599e-05 0.0374757 -0.620595 1.20995 -0.581575 -0.0373389 -0.123249 0.230263 0.00130067 0.037621 0.116677 -0.0500317 0.888814 -1.69494 0.0564599 -0.194201 -0.000469453 -0.281575 -0.173837 -0.441039 -1.48047 -0.0100771 -0.0721439 0.000402785 0.396713 4.74803e-05 0.795135 0.999991 -0.000405637 -0.00408134 0.000478127"
          ctrl="7.07168e-07 -0.0439923 -0.618639 1.1976 -0.578954 0.0439923 3.87542e-07 0.0367655 -0.619072 1.19845 -0.579376 -0.0367653 -0.123246 0.229644 0.00131187 0.0220799 0.117212 -0.049064 0.888581 -1.69709 0.0561019 -0.192826 -0.000212576 -0.2826 -0.174533 -0.440968 -1.48144 -0.0103356 -0.0695003 0.000226011"/>
   </keyframe>
 </mujoco>
