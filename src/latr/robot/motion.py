@@ -220,6 +220,12 @@ class MotionConfig:
     """mink FrameTask cost of each sole site; the feet stay where they start."""
     com_cost: float = 30.0
     """Cost of the CoM task (x, y only) [1/m]."""
+    balance_shift: bool = False
+    """Shift the CoM target by the static balance shift of F_def (:func:`balance_shift`), so
+    that the plan alone keeps the centre of pressure at the support centre. Off by default:
+    the real-time controller's feed-forward balance (paper II-C 2)) adds that shift at run time
+    for the force it is asked to realise, and a plan that already contains it would get it
+    twice."""
     posture_cost: float = 3e-2
     """Cost of the PostureTask regulariser towards the starting posture [1/rad]."""
     smooth_cost: float = 0.1
@@ -247,6 +253,8 @@ class MotionConfig:
     """Largest hand orientation residual accepted [rad]."""
     foot_tol: float = 1e-3
     """Largest sole position residual accepted [m]."""
+    com_tol: float = 5e-3
+    """Largest horizontal CoM residual accepted [m]."""
     torque_margin: float = 1.0
     """A static torque above ``torque_margin * tau_max`` is an error (1.0: the motor limit)."""
     include_tool_weight: bool = True
@@ -402,7 +410,7 @@ class StaticLoad(NamedTuple):
             world frame at the sole site, ``[2, 6]`` [N, N m].
         feasible: whether the foot wrenches satisfy the contact constraints (unilateral,
             centre of pressure in the sole, friction); False means the feet cannot balance.
-        active: mask of the contact inequality rows that are active at the solution ``[18]``.
+        active: mask of the contact inequality rows that are active at the solution ``[22]``.
     """
 
     tau: np.ndarray
@@ -439,6 +447,8 @@ class _StaticSolver:
         self._g_hands = np.zeros((2, 3))
         if config.include_tool_weight:
             self._g_hands[:] = 0.5 * layout.tool_mass * model.opt.gravity
+        self.tool_weight_share = self._g_hands.copy()
+        """Tool weight carried by each hand ``[2, 3]`` [N] (zero without include_tool_weight)."""
         w = 1.0 / layout.tau_max
         self._w2 = w**2
         self._build_selectors()
@@ -470,7 +480,11 @@ class _StaticSolver:
             mujoco.mj_jacSite(m, d, self._jp, self._jr, s)
             jc[:, 6 * k : 6 * k + 3] = self._jp.T
             jc[:, 6 * k + 3 : 6 * k + 6] = self._jr.T
-            rots.append(d.site_xmat[s].reshape(3, 3).copy())
+            # The floor is flat: sole axes = the sole's heading only (a tilt of the sole frame
+            # would mix the large free yaw moment into the CoP rows).
+            yaw = np.arctan2(d.site_xmat[s, 3], d.site_xmat[s, 0])
+            c_, s_ = np.cos(yaw), np.sin(yaw)
+            rots.append(np.array([[c_, -s_, 0.0], [s_, c_, 0.0], [0.0, 0.0, 1.0]]))
         # Base rows: equilibrium of the floating base; joint rows: the motor torques.
         a_eq = jc[lay.base_dofs]
         b_eq = gen[lay.base_dofs]
@@ -513,9 +527,11 @@ class _StaticSolver:
     def _contact_constraints(self, rots: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """Rows ``G f <= h``: unilateral, CoP inside the sole, friction pyramid, per foot.
 
-        On the sole-frame wrench ``(fx, fy, fz, mx, my, mz) = R^T (world force, world moment)``:
-        ``fz >= f_min``, ``|mx| <= hy fz``, ``|my| <= hx fz`` (centre of pressure inside the
-        sole) and ``|fx|, |fy| <= mu / sqrt(2) fz`` (friction pyramid).
+        On the sole-frame wrench ``(fx, fy, fz, mx, my, mz) = R^T (world force, world moment)``
+        (``R``: the sole's heading on the flat floor): ``fz >= f_min``, ``|mx| <= hy fz``,
+        ``|my| <= hx fz`` (centre of pressure inside the sole), ``|fx|, |fy| <= mu / sqrt(2)
+        fz`` (friction pyramid) and ``|mz| <= mu min(hx, hy) fz`` (a conservative bound on the
+        torsional friction).
         """
         g = np.zeros((2 * self._sel.shape[0], 12))
         for k, rot in enumerate(rots):
@@ -532,9 +548,11 @@ class _StaticSolver:
         hx, hy = self.layout.foot_half
         mu = self.config.friction / np.sqrt(2.0)
         e = np.eye(6)
-        fx, fy, fz, mx, my = e[0], e[1], e[2], e[3], e[4]
+        fx, fy, fz, mx, my, mz = e
+        mu_z = self.config.friction * min(hx, hy)
         rows = [-fz, mx - hy * fz, -mx - hy * fz, my - hx * fz, -my - hx * fz]
         rows += [fx - mu * fz, -fx - mu * fz, fy - mu * fz, -fy - mu * fz]
+        rows += [mz - mu_z * fz, -mz - mu_z * fz]
         self._sel = np.vstack(rows)
         rhs = np.zeros(len(rows))
         rhs[0] = -self.config.min_normal_force
@@ -742,7 +760,12 @@ def generate_motion(
         task.set_target_from_configuration(cfg)
     com_task = RobotComTask(layout.root_body, config.com_cost)
     sole_xy = np.array([cfg.data.site_xpos[s, :2] for s in layout.foot_sites])
-    com_task.target = sole_xy.mean(axis=0)
+    support_centre = sole_xy.mean(axis=0)
+    floor_z = float(np.mean([cfg.data.site_xpos[s, 2] for s in layout.foot_sites]))
+    robot_weight = float(model.body_subtreemass[layout.root_body]) * float(
+        np.linalg.norm(model.opt.gravity)
+    )
+    com_task.target = support_centre.copy()
     posture = mink.PostureTask(model, cost=config.posture_cost)
     posture.set_target(q)
     # Smoothness: a posture task towards the previous sample's solution.
@@ -766,10 +789,16 @@ def generate_motion(
             q = cfg.q.copy()
             q[layout.tool_qpos : layout.tool_qpos + 7] = tool_poses[i]
             cfg.update(q)
-        for task, target in zip(
-            hand_tasks, _grip_targets(model, layout, tool_poses[i]), strict=True
-        ):
+        targets = _grip_targets(model, layout, tool_poses[i])
+        for task, target in zip(hand_tasks, targets, strict=True):
             task.set_target(target)
+        if config.balance_shift:
+            points = np.array([t.translation() for t in targets])
+            points[:, 2] -= floor_z
+            forces = f_def[i] + statics.tool_weight_share
+            com_task.target = support_centre + balance_shift(
+                points, forces, support_centre, robot_weight
+            )
         load_task.f_hands = f_def[i]
         previous.set_target(cfg.q)
         # Stage 1, reach: weighted IK of all tasks from the previous sample's solution.
@@ -796,7 +825,7 @@ def generate_motion(
         # Stage 2, torque distribution optimisation [16] among the IK solutions.
         if config.optimize_torque:
             _optimize_load(cfg, load_tasks, hold, limits, config)
-        _check_sample(i, cfg, hand_tasks, foot_tasks, config)
+        _check_sample(i, cfg, hand_tasks, foot_tasks, com_task, config)
         load = statics(cfg.q, f_def[i])
         _check_load(i, load, layout, config)
         qpos[i] = cfg.q
@@ -888,31 +917,61 @@ def _check_sample(
     cfg: mink.Configuration,
     hand_tasks: list[mink.FrameTask],
     foot_tasks: list[mink.FrameTask],
+    com_task: RobotComTask,
     config: MotionConfig,
 ) -> None:
+    """Raise :class:`MotionError` listing every residual above its tolerance at sample ``i``."""
+    problems = []
     for name, task in zip(HANDS, hand_tasks, strict=True):
         err = task.compute_error(cfg)
         pos, rot = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
         if pos > config.position_tol or rot > config.orientation_tol:
-            raise MotionError(
-                f"tool pose {i} is unreachable: {name} residual {pos * 1e3:.1f} mm, "
-                f"{np.degrees(rot):.1f} deg (tolerance {config.position_tol * 1e3:.1f} mm, "
-                f"{np.degrees(config.orientation_tol):.1f} deg)"
-            )
+            problems.append(f"{name} residual {pos * 1e3:.1f} mm, {np.degrees(rot):.1f} deg")
     for name, task in zip(FEET, foot_tasks, strict=True):
         pos = float(np.linalg.norm(task.compute_error(cfg)[:3]))
         if pos > config.foot_tol:
-            raise MotionError(
-                f"tool pose {i} is unreachable with the feet fixed: {name} moved "
-                f"{pos * 1e3:.1f} mm (tolerance {config.foot_tol * 1e3:.1f} mm)"
-            )
+            problems.append(f"{name} moved {pos * 1e3:.1f} mm with the feet fixed")
+    com = float(np.linalg.norm(com_task.compute_error(cfg)))
+    if com > config.com_tol:
+        problems.append(f"centre of mass {com * 1e3:.1f} mm off the support centre")
+    if problems:
+        raise MotionError(
+            f"tool pose {i} is unreachable: {'; '.join(problems)} (tolerances: hands "
+            f"{config.position_tol * 1e3:.1f} mm, {np.degrees(config.orientation_tol):.1f} deg; "
+            f"feet {config.foot_tol * 1e3:.1f} mm; CoM {config.com_tol * 1e3:.1f} mm)"
+        )
+
+
+def balance_shift(
+    points: np.ndarray, forces: np.ndarray, ref: np.ndarray, weight: float
+) -> np.ndarray:
+    """Horizontal CoM offset that keeps the centre of pressure at ``ref`` under hand forces.
+
+    Static moment balance about the ground point ``ref``: the floor reaction has no horizontal
+    moment about its centre of pressure, so ``W (c - ref) = sum_h [(p_h - ref) F_hz - p_hz F_h,xy]``
+    (the same balance as the real-time controller's feed-forward term, paper II-C 2)).
+
+    Args:
+        points: where the forces act ``[2, 3]`` [m], z measured from the floor.
+        forces: external forces on the robot at those points ``[2, 3]`` [N].
+        ref: desired centre of pressure ``[2]`` [m].
+        weight: weight carried by the feet besides those forces [N].
+
+    Returns:
+        ``[2]`` CoM offset from ``ref`` [m].
+    """
+    moment = np.zeros(2)
+    for p, f in zip(np.asarray(points), np.asarray(forces), strict=True):
+        moment += (p[:2] - ref) * f[2] - p[2] * f[:2]
+    return moment / weight
 
 
 def _check_load(i: int, load: StaticLoad, layout: _Layout, config: MotionConfig) -> None:
     if not load.feasible:
         raise MotionError(
             f"sample {i}: the feet cannot balance the hand forces (no floor wrench with both "
-            "soles loaded, centre of pressure inside the soles and within friction); lower F_def"
+            "soles loaded, centre of pressure inside the soles and within friction); lower F_def "
+            "or plan the balancing CoM shift (MotionConfig(balance_shift=True))"
         )
     ratio = np.abs(load.tau) / layout.tau_max
     j = int(np.argmax(ratio))
