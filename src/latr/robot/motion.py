@@ -243,8 +243,11 @@ class MotionConfig:
     """IK iterations for the first sample (starting from the initial posture)."""
     max_iters: int = 40
     """IK iterations for each later sample (warm-started from the previous one)."""
+    max_load_iters_first: int = 100
+    """Iterations of the torque distribution stage for the first sample (null-space steps):
+    enough to converge there, so that later samples only track the optimum."""
     max_load_iters: int = 15
-    """Iterations of the torque distribution stage per sample (null-space steps)."""
+    """Iterations of the torque distribution stage for each later sample."""
     step_tol: float = 1e-5
     """Stop iterating when the IK step is below this norm [rad or m]."""
     position_tol: float = 3e-3
@@ -779,7 +782,7 @@ def generate_motion(
     # Stage 2 holds the hands, feet and CoM as equality constraints of the QP, so the load and
     # posture terms act exactly in their null space (to first order, re-linearised each step).
     hold: list[mink.Task] = [*hand_tasks, *foot_tasks, com_task]
-    load_tasks: list[BaseTask] = [load_task, posture, previous]
+    load_tasks: list[BaseTask] = [load_task, posture]
     limits = [mink.ConfigurationLimit(model)]
 
     qpos = np.zeros((n, model.nq))
@@ -824,7 +827,8 @@ def generate_motion(
                 break
         # Stage 2, torque distribution optimisation [16] among the IK solutions.
         if config.optimize_torque:
-            _optimize_load(cfg, load_tasks, hold, limits, config)
+            n_load = config.max_load_iters_first if i == 0 else config.max_load_iters
+            _optimize_load(cfg, load_tasks, hold, limits, config, n_load)
         _check_sample(i, cfg, hand_tasks, foot_tasks, com_task, config)
         load = statics(cfg.q, f_def[i])
         _check_load(i, load, layout, config)
@@ -857,6 +861,7 @@ def _optimize_load(
     hold: list[mink.Task],
     limits: Sequence[mink.Limit],
     config: MotionConfig,
+    max_iters: int,
 ) -> None:
     """Null-space descent of the load (and posture) objective with the hold tasks as equalities.
 
@@ -867,7 +872,7 @@ def _optimize_load(
     """
     tol = 0.1 * min(config.position_tol, config.orientation_tol, config.foot_tol)
     best = _stage_objective(cfg, load_tasks)
-    for _ in range(config.max_load_iters):
+    for _ in range(max_iters):
         q0 = cfg.q.copy()
         try:
             vel = mink.solve_ik(
