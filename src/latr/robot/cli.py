@@ -13,7 +13,7 @@ def thermal_cmd(
     tool: str = typer.Option("saw", help="Stroke: saw or planer."),
     samples: int = typer.Option(40, help="Samples per stroke."),
     dt: float = typer.Option(0.1, help="Time between samples [s]."),
-    out: str = typer.Option("docs/results/robot", help="Folder for thermal.png/json/txt."),
+    out: str = typer.Option("docs/results/robot", help="Folder for thermal_<tool>.png/json/txt."),
 ) -> None:
     """Motor heat over a session: plain IK vs torque distribution optimisation (paper II-A)."""
     import json
@@ -57,9 +57,11 @@ def thermal_cmd(
         console.print(line)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
-    thermal.plot_session(result, folder / "thermal.png")
-    (folder / "thermal.json").write_text(json.dumps(s, indent=1) + "\n")
-    with (folder / "thermal.txt").open("w") as fh:
+    stem = folder / f"thermal_{tool}"
+    thermal.plot_session(result, stem.with_suffix(".png"))
+    stem.with_suffix(".json").write_text(json.dumps(s, indent=1) + "\n")
+    with stem.with_suffix(".txt").open("w") as fh:
+        fh.write(f"$ latr robot thermal --strokes {strokes} --tool {tool}\n")
         Console(file=fh, width=100).print(table)
         fh.write("\n".join(lines) + "\n")
-    console.print(f"wrote {folder / 'thermal.png'}, thermal.json, thermal.txt")
+    console.print(f"wrote {stem}.png, .json, .txt")
