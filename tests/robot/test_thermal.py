@@ -109,9 +109,9 @@ def test_thermal_command_prints_and_writes_the_comparison(tmp_path: Path) -> Non
     )
     assert result.exit_code == 0, result.output
     assert "Peak motor temperature" in result.output and "r_knee" in result.output
-    for name in ("thermal.png", "thermal.json", "thermal.txt"):
+    for name in ("thermal_saw.png", "thermal_saw.json", "thermal_saw.txt"):
         assert (tmp_path / name).stat().st_size > 0
-    summary = json.loads((tmp_path / "thermal.json").read_text())
+    summary = json.loads((tmp_path / "thermal_saw.json").read_text())
     assert summary["session_s"] == pytest.approx(60 * 8 * 0.5)
     assert summary["load_cost"]["optimized"] < summary["load_cost"]["plain"]
     assert summary["hottest"]["optimized"][1] < summary["hottest"]["plain"][1]

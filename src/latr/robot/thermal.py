@@ -47,7 +47,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -364,7 +364,7 @@ def compare_session(
     )
 
 
-def summary(result: SessionComparison) -> dict[str, object]:
+def summary(result: SessionComparison) -> dict[str, Any]:
     """Numbers of a comparison, JSON-ready: peaks per joint, load cost, hottest joint.
 
     Returns:
