@@ -65,3 +65,123 @@ def thermal_cmd(
         Console(file=fh, width=100).print(table)
         fh.write("\n".join(lines) + "\n")
     console.print(f"wrote {stem}.png, .json, .txt")
+
+
+@app.command("show")
+def show_cmd(
+    out: str = typer.Option("docs/results/robot/robot.png", help="PNG file to write."),
+    width: int = typer.Option(640, help="Width of each view [px]."),
+    height: int = typer.Option(480, help="Height of each view [px]."),
+) -> None:
+    """Render the humanoid holding the hacksaw at the workbench (offscreen, MUJOCO_GL=egl)."""
+    from pathlib import Path
+
+    from rich.console import Console
+
+    from latr.robot import render
+
+    console = Console()
+    with console.status("rendering (offscreen)..."):
+        path = render.show_robot(Path(out), width, height)
+    console.print(f"wrote {path}")
+
+
+@app.command("plot")
+def plot_cmd(
+    out: str = typer.Option("docs/results/robot/traces.png", help="PNG file to write."),
+    stroke: float = typer.Option(0.10, help="Stroke length [m]."),
+    duration: float = typer.Option(1.6, help="Push + pull time [s] (80 frames of 20 ms)."),
+    press: float = typer.Option(16.0, help="Total heuristic press reaction F_def [N]."),
+    pull: float = typer.Option(
+        40.0, help="Extra cutting resistance along -x for the balance comparison [N]."
+    ),
+) -> None:
+    """Force tracking and centre-of-pressure traces over one hacksaw stroke (F_def tracked).
+
+    Runs the stroke three times: as planned with balance compensation, and with an extra
+    cutting resistance ``--pull`` with the compensation on and off.
+    """
+    from pathlib import Path
+
+    import numpy as np
+    from rich.console import Console
+    from rich.progress import Progress
+    from rich.table import Table
+
+    from latr.robot import render
+
+    console = Console()
+    with console.status("generating the stroke (offline motion generation)..."):
+        plan, source = render.stroke_motion(stroke, duration, press)
+    console.print(f"stroke from {source}: {plan.qpos.shape[0]} samples, dt {plan.dt:.3f} s")
+    runs = []
+    variants = (
+        (True, 0.0, "planned, balance on"),
+        (True, pull, f"+{pull:.0f} N pull, balance on"),
+        (False, pull, f"+{pull:.0f} N pull, balance off"),
+    )
+    frames = round(duration / 0.02)
+    with Progress(console=console) as bar:
+        for balance, extra, label in variants:
+            task = bar.add_task(label, total=frames)
+            runs.append(
+                render.run_stroke(
+                    plan,
+                    balance,
+                    label,
+                    extra_pull=extra,
+                    n_frames=frames,
+                    progress=lambda k, t=task: bar.update(t, completed=k + 1),
+                )
+            )
+    table = Table(title="Stroke traces")
+    for col in ("run", "fell", "mean |F-F_ref| z [N]", "mean |F-F_ref| x [N]", "min CoP margin"):
+        table.add_column(col, justify="right")
+    for r in runs:
+        err = np.abs(r.f_act - r.f_target)
+        table.add_row(
+            r.label,
+            str(r.fallen),
+            f"{err[:, :, 2].mean():.2f}",
+            f"{err[:, :, 0].mean():.2f}",
+            f"{1000 * r.cop_margin.min():.1f} mm",
+        )
+    console.print(table)
+    path = render.plot_traces(runs, Path(out), f"Hacksaw stroke ({source.split(' ')[0]})")
+    console.print(f"wrote {path}")
+
+
+@app.command("bench")
+def bench_cmd(
+    frames: int = typer.Option(200, help="Learning frames to time."),
+    timestep: float = typer.Option(0.002, help="Physics/controller tick [s]."),
+    frame_ticks: int = typer.Option(10, help="Ticks per learning frame."),
+) -> None:
+    """Wall time of one learning frame and the real-time factor of the simulated robot."""
+    from rich.console import Console
+    from rich.progress import Progress
+    from rich.table import Table
+
+    from latr.robot import bench
+
+    console = Console()
+    with Progress(console=console, transient=True) as bar:
+        task = bar.add_task("timing frames", total=frames)
+        res = bench.benchmark(
+            frames, timestep, frame_ticks, progress=lambda k: bar.update(task, completed=k + 1)
+        )
+    table = Table(title="latr robot bench (workbench scene, controller + physics)")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    rows = (
+        ("control rate", f"{res.control_hz:.0f} Hz"),
+        ("learning rate", f"{res.learning_hz:.0f} Hz"),
+        ("robot time per frame", f"{res.frame_robot_ms:.1f} ms"),
+        ("wall time per frame (median)", f"{res.frame_wall_ms:.2f} ms"),
+        ("wall time per frame (p90)", f"{res.frame_wall_p90_ms:.2f} ms"),
+        ("of which bare physics (mj_step)", f"{res.physics_wall_ms:.2f} ms"),
+        ("real-time factor", f"{res.real_time_factor:.1f}x"),
+    )
+    for name, value in rows:
+        table.add_row(name, value)
+    console.print(table)

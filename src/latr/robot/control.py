@@ -154,9 +154,9 @@ def static_balance_shift(
     Returns:
         ``[2]``: horizontal CoM offset from ``ref`` [m].
     """
-    moment = np.zeros(2)
-    for p, f in zip(hand_pos, forces, strict=True):
-        moment += (p[:2] - ref) * f[2] - p[2] * f[:2]
+    hand_pos = np.asarray(hand_pos)
+    forces = np.asarray(forces)
+    moment = ((hand_pos[:, :2] - ref) * forces[:, 2:3] - hand_pos[:, 2:3] * forces[:, :2]).sum(0)
     return moment / (total_mass * humanoid.GRAVITY)
 
 
@@ -255,13 +255,12 @@ class WholeBodyIK:
         self._lo, self._hi = humanoid.joint_limits(model, humanoid.IK_JOINTS)
         n = sampler.n
         self.site_pos = np.zeros((n, 4, 3))
-        self.site_quat = np.zeros((n, 4, 4))
+        self.site_rot = np.zeros((n, 4, 3, 3))
         self.com = np.zeros((n, 3))
         for i in range(n):
             self._fk(sampler.plan.qpos[i])
-            for k, sid in enumerate(self._sites):
-                self.site_pos[i, k] = self.scratch.site_xpos[sid]
-                mujoco.mju_mat2Quat(self.site_quat[i, k], self.scratch.site_xmat[sid])
+            self.site_pos[i] = self.scratch.site_xpos[self._sites]
+            self.site_rot[i] = self.scratch.site_xmat[self._sites].reshape(4, 3, 3)
             self.com[i] = self.scratch.subtree_com[self._root]
         self.site_pos[:, 2:] = sampler.plan.hand_pos
         self.reset()
@@ -280,9 +279,9 @@ class WholeBodyIK:
     def _targets(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         i, j, a = self.sampler._index(t)
         pos = (1 - a) * self.site_pos[i] + a * self.site_pos[j]
-        quat = self.site_quat[i] if a < 0.5 else self.site_quat[j]
+        rot = self.site_rot[i] if a < 0.5 else self.site_rot[j]
         com = (1 - a) * self.com[i] + a * self.com[j]
-        return pos, quat, com
+        return pos, rot, com
 
     def step(
         self, t: float, q_plan: np.ndarray, hand_offset: np.ndarray, com_shift: np.ndarray
@@ -301,17 +300,19 @@ class WholeBodyIK:
         q = q_plan.copy()
         mujoco.mj_integratePos(m, q, vel, 1.0)
         self._fk(q)
-        pos, quat, com = self._targets(t)
-        err = np.zeros(len(self.ik.weights))
-        cur_q = np.zeros(4)
-        rv = np.zeros(3)
-        for k, sid in enumerate(self._sites):
-            goal = pos[k] + (hand_offset[k - 2] if k >= 2 else 0.0)
-            err[6 * k : 6 * k + 3] = goal - d.site_xpos[sid]
-            mujoco.mju_mat2Quat(cur_q, d.site_xmat[sid])
-            mujoco.mju_subQuat(rv, quat[k], cur_q)
-            err[6 * k + 3 : 6 * k + 6] = d.site_xmat[sid].reshape(3, 3) @ rv
-        err[24:26] = com[:2] + com_shift - d.subtree_com[self._root][:2]
+        pos, rot, com = self._targets(t)
+        pos = pos.copy()
+        pos[2:] += hand_offset
+        err6 = np.empty((4, 6))
+        err6[:, :3] = pos - d.site_xpos[self._sites]
+        # Rotation error in world axes: vee of the skew part of R_goal R_cur^T.
+        r = rot @ d.site_xmat[self._sites].reshape(4, 3, 3).transpose(0, 2, 1)
+        err6[:, 3] = 0.5 * (r[:, 2, 1] - r[:, 1, 2])
+        err6[:, 4] = 0.5 * (r[:, 0, 2] - r[:, 2, 0])
+        err6[:, 5] = 0.5 * (r[:, 1, 0] - r[:, 0, 1])
+        err = np.concatenate(
+            [err6.reshape(-1), com[:2] + com_shift - d.subtree_com[self._root][:2]]
+        )
         if self._gain is None or self._ticks % self.config.ik_update_ticks == 0:
             jac = self.ik.jacobian(d)
             jw = jac.T * self.ik.weights
@@ -376,15 +377,27 @@ class PlanSampler:
         """Plan at time ``t`` [s]: ``(qpos [nq], hand_pos [2, 3], f_def [2, 3], com [3])``."""
         i, j, a = self._index(t)
         p = self.plan
-        q = (1 - a) * p.qpos[i] + a * p.qpos[j]
-        for adr in self._quat_adr:
-            q[adr : adr + 4] /= np.linalg.norm(q[adr : adr + 4])
         return (
-            q,
+            self.qpos(t),
             (1 - a) * p.hand_pos[i] + a * p.hand_pos[j],
-            (1 - a) * p.f_def[i] + a * p.f_def[j],
+            self.f_def(t),
             (1 - a) * self.com[i] + a * self.com[j],
         )
+
+    def qpos(self, t: float) -> np.ndarray:
+        """Planned ``qpos`` at ``t`` ``[nq]`` (quaternions renormalised)."""
+        i, j, a = self._index(t)
+        q = self.plan.qpos[i] if a == 0.0 else (1 - a) * self.plan.qpos[i] + a * self.plan.qpos[j]
+        q = q.copy()
+        for adr in self._quat_adr:
+            quat = q[adr : adr + 4]
+            quat /= np.sqrt(quat @ quat)
+        return q
+
+    def f_def(self, t: float) -> np.ndarray:
+        """Heuristic target reaction ``F_def`` at ``t``, world ``[2, 3]`` [N]."""
+        i, j, a = self._index(t)
+        return (1 - a) * self.plan.f_def[i] + a * self.plan.f_def[j]
 
 
 def _has_body(model: mujoco.MjModel, name: str) -> bool:
@@ -499,9 +512,11 @@ class RealTimeController:
             ``(clamped targets [2, 3], whether any was changed)``.
         """
         f = np.array(f_target, dtype=float).reshape(2, 3)
-        changed = not np.all(np.isfinite(f))
-        f[~np.isfinite(f)] = 0.0
-        norms = np.linalg.norm(f, axis=1)
+        finite = np.isfinite(f)
+        changed = not finite.all()
+        if changed:
+            f[~finite] = 0.0
+        norms = np.sqrt((f * f).sum(axis=1))
         over = norms > self.config.max_hand_force
         if np.any(over):
             f[over] *= (self.config.max_hand_force / norms[over])[:, None]
@@ -534,7 +549,11 @@ class RealTimeController:
             The commands and the controller's internal signals.
         """
         c = self.config
-        q_plan, hand_plan, _, com_plan = self.sampler.sample(float(data.time))
+        t = float(data.time)
+        i, j, a = self.sampler._index(t)
+        q_plan = self.sampler.qpos(t)
+        hand_plan = (1 - a) * self.sampler.plan.hand_pos[i] + a * self.sampler.plan.hand_pos[j]
+        com_plan = (1 - a) * self.sampler.com[i] + a * self.sampler.com[j]
         f_act = self.filter_forces(self.measured_forces(data))
         axes = data.xmat[self._tool_id].reshape(3, 3) if self._tool_id >= 0 else np.eye(3)
         mask = np.array(c.force_axes, dtype=float)

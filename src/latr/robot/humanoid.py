@@ -377,16 +377,48 @@ def balance_state(
 class BalanceMonitor:
     """Fast centre of pressure / support polygon / margin for one model (ids cached).
 
-    Equivalent to :func:`balance_state`; meant to run every controller tick.
+    Meant to run every controller tick. With ``source="contacts"`` it equals
+    :func:`balance_state` (floor contact forces); with ``source="ankle_ft"`` the CoP is computed
+    from the two ankle 6-axis F/T sensors as on the real robot: the ground wrench of each foot is
+    the sensor wrench minus the foot's weight (static foot), and its CoP the point of the sole
+    plane where that wrench has no horizontal moment.
 
     Args:
         model: the scene.
         min_force: a foot counts as in contact above this normal force [N].
+        source: ``"ankle_ft"`` or ``"contacts"``.
     """
 
-    def __init__(self, model: mujoco.MjModel, min_force: float = 5.0) -> None:
+    def __init__(
+        self, model: mujoco.MjModel, min_force: float = 5.0, source: str = "ankle_ft"
+    ) -> None:
+        if source not in ("ankle_ft", "contacts"):
+            raise ValueError(f"unknown CoP source {source!r}; valid: ['ankle_ft', 'contacts']")
         self.model = model
         self.min_force = min_force
+        self.source = source
+        self._ft = []
+        for foot in FEET:
+            f_name, t_name = ANKLE_SENSORS[foot]
+            sf, st = model.sensor(f_name).id, model.sensor(t_name).id
+            site = int(model.sensor_objid[sf])
+            body = int(model.site_bodyid[site])
+            self._ft.append(
+                (
+                    int(model.sensor_adr[sf]),
+                    int(model.sensor_adr[st]),
+                    site,
+                    body,
+                    float(model.body_subtreemass[body]),
+                    model.site(foot).id,
+                )
+            )
+        self._ft_f = np.array([[a + k for k in range(3)] for a, *_ in self._ft])
+        self._ft_t = np.array([[ft[1] + k for k in range(3)] for ft in self._ft])
+        self._ft_site = np.array([ft[2] for ft in self._ft])
+        self._ft_body = np.array([ft[3] for ft in self._ft])
+        self._ft_weight = np.array([[0.0, 0.0, -GRAVITY * ft[4]] for ft in self._ft])
+        self._ft_sole = np.array([ft[5] for ft in self._ft])
         self.sole_geoms = np.array([model.geom(SOLE_GEOMS[f]).id for f in FEET])
         self.half = model.geom_size[self.sole_geoms].copy()  # [2, 3]
         signs = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float)
@@ -425,16 +457,43 @@ class BalanceMonitor:
         foot = np.where(is_r[sel], 0, 1)
         return pos, fn, foot
 
+    def ankle_cops(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """Per-foot CoP from the ankle F/T sensors: ``(cop [2, 2] [m], normal force [2] [N])``."""
+        rot = data.site_xmat[self._ft_site].reshape(2, 3, 3)
+        p = data.site_xpos[self._ft_site]
+        force = -np.einsum("kij,kj->ki", rot, data.sensordata[self._ft_f]) - self._ft_weight
+        lever = data.subtree_com[self._ft_body] - p
+        w = self._ft_weight[:, 2]
+        # torque of the foot weight about the sensor: lever x (0, 0, w)
+        torque = -np.einsum("kij,kj->ki", rot, data.sensordata[self._ft_t])
+        torque[:, 0] -= lever[:, 1] * w
+        torque[:, 1] += lever[:, 0] * w
+        h = p[:, 2] - data.site_xpos[self._ft_sole][:, 2]
+        fz = force[:, 2]
+        safe = np.where(np.abs(fz) > 1e-6, fz, 1.0)
+        cops = np.empty((2, 2))
+        cops[:, 0] = p[:, 0] + (-torque[:, 1] - h * force[:, 0]) / safe
+        cops[:, 1] = p[:, 1] + (torque[:, 0] - h * force[:, 1]) / safe
+        return cops, fz
+
     def __call__(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, float]:
         """``(cop [2] (NaN if airborne), support polygon [k, 2], CoP margin [m])``."""
-        pos, fn, foot = self.foot_forces(data)
-        total = float(fn.sum())
-        cop = (fn @ pos[:, :2]) / total if total > 1e-6 else np.full(2, np.nan)
-        loaded = tuple(i for i in range(2) if float(fn[foot == i].sum()) > self.min_force)
+        if self.source == "ankle_ft":
+            cops, fz = self.ankle_cops(data)
+            fz = np.maximum(fz, 0.0)
+            total = float(fz.sum())
+            cop = (fz @ cops) / total if total > 1e-6 else np.full(2, np.nan)
+            loaded = tuple(i for i in range(2) if fz[i] > self.min_force)
+        else:
+            pos, fn, foot = self.foot_forces(data)
+            total = float(fn.sum())
+            cop = (fn @ pos[:, :2]) / total if total > 1e-6 else np.full(2, np.nan)
+            loaded = tuple(i for i in range(2) if float(fn[foot == i].sum()) > self.min_force)
         if not loaded:
             return cop, np.zeros((0, 2)), -np.inf
-        key = np.concatenate([data.geom_xmat[self.sole_geoms[i]] for i in loaded])
-        key = np.concatenate([key, *[data.geom_xpos[self.sole_geoms[i]] for i in loaded]])
+        key = np.concatenate(
+            (data.geom_xpos[self.sole_geoms].ravel(), data.geom_xmat[self.sole_geoms].ravel())
+        )
         if (
             self._cache is None
             or self._cache[0] != loaded

@@ -266,6 +266,7 @@ class ToolSim:
         self.n_clamped_frames = 0
         self._last: ControlOutput | None = None
         self._balance = humanoid.BalanceMonitor(self.model)
+        self._tool_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, humanoid.TOOL_BODY)
         self._cop = np.zeros(2)
         self._margin = 0.0
         self._rng = np.random.default_rng(0)
@@ -343,9 +344,9 @@ class ToolSim:
         if self._target_world is not None:
             return self._target_world
         if self._target_tool is not None:
-            axes = tool_axes(self.model, self.data)
+            axes = self.data.xmat[self._tool_id].reshape(3, 3) if self._tool_id >= 0 else np.eye(3)
             return self._target_tool[:, :1] * axes[:, 0] + self._target_tool[:, 1:] * axes[:, 2]
-        return self.controller.sampler.sample(float(self.data.time))[2]
+        return self.controller.sampler.f_def(float(self.data.time))
 
     # ---------------------------------------------------------------- stepping
     def _check_fall(self) -> tuple[str, np.ndarray, float]:
