@@ -10,28 +10,35 @@ This module does that on the MuJoCo humanoid (names from :mod:`latr.robot.types`
 1. Heuristic strokes: :func:`sawing_stroke` (hacksaw push/pull along the blade while pressing)
    and :func:`planing_stroke` (Japanese planer, a pressed pull toward the body and a lifted
    return). Each gives ``tool_poses [N, 7]`` and ``f_def [N, 2, 3]``.
-2. Full-body IK per sample with mink (:func:`generate_motion`): a FrameTask per hand site at
-   ``P_i^tool`` composed with the tool's grip site (the hands are welded site-to-site to the
-   tool, so the hand site must coincide with the grip site), a FrameTask per sole site held at
-   its starting pose (feet fixed), a CoM task keeping the robot's centre of mass over the centre
-   of the support polygon (xy only), a PostureTask regulariser, and the joint limits
-   (``ConfigurationLimit``). Each sample is warm-started from the previous one and iterated to
-   convergence.
-3. Torque distribution optimisation: a :class:`LoadTask` whose error is the static joint
-   torques scaled by the motor limits, ``tau_j / tau_max_j``, so that the QP minimises the load
-   cost ``sum_j (tau_j / tau_max_j)^2`` (:func:`load_cost`). It has a low weight against the
-   hand, foot and CoM tasks, so it acts in their (approximate) null space: among the postures
-   that hold the tool, it picks the one whose motors work least. Its Jacobian is by finite
-   differences. ``MotionConfig(optimize_torque=False)`` gives plain IK for comparison.
+2. Full-body IK per sample with mink (:func:`generate_motion`), warm-started from the previous
+   sample. Stage 1 (reach): a FrameTask per hand site at ``P_i^tool`` composed with the tool's
+   grip site (the hands are welded site-to-site to the tool, so the hand site must coincide with
+   the grip site), the sole sites held at their starting poses as equality constraints of the QP
+   (feet fixed), a CoM task keeping the robot's centre of mass over the centre of the support
+   polygon (x, y), a PostureTask towards the starting posture and one towards the previous
+   sample (smoothness), and the joint limits (``ConfigurationLimit``); iterated to convergence.
+3. Torque distribution optimisation (stage 2, ``MotionConfig(optimize_torque=True)``): a
+   :class:`LoadTask` whose error is the static joint torques scaled by the motor limits,
+   ``tau_j / tau_max_j``, so that its least-squares term is the load cost
+   ``sum_j (tau_j / tau_max_j)^2`` (:func:`load_cost`). It is minimised (with the posture
+   regulariser) by mink QPs that hold the hands, feet and CoM as *equality constraints*: the
+   descent stays in the null space of the IK tasks, i.e. among the IK solutions it picks the
+   posture whose motors work least. Its Jacobian is by finite differences; steps are halved
+   until the objective decreases and the held tasks stay within a tenth of their tolerances.
+   ``optimize_torque=False`` gives plain IK (stage 1 only) for comparison.
 
 Static torques (:func:`static_load`) are those of the floating-base robot standing on both
 feet: ``S^T tau = g(q) - J_h^T F_h - J_c^T f_c`` with the gravity torques ``g`` (MuJoCo
 ``mj_rne`` at zero velocity), the hand forces ``F_h`` (``F_def`` plus the tool's weight shared by
 the hands) and the two sole wrenches ``f_c``. The double support leaves ``f_c`` undetermined
 (6 equations for 12 unknowns); we take the foot wrenches that minimise the same load cost
-subject to the base's equilibrium, unilateral contact, centre of pressure inside each sole and
-a friction pyramid (a 12-variable QP, daqp). This is also a torque distribution [16]: the
-optimiser chooses how the weight is shared between the legs.
+subject to the base's equilibrium, unilateral contact, centre of pressure inside each sole, a
+friction pyramid and a bound on the torsional friction (a 12-variable QP, daqp). This is also a
+torque distribution [16]: the optimiser chooses how the weight is shared between the legs.
+
+Balance: the plan keeps the CoM over the support centre, and the real-time controller adds the
+feed-forward CoM shift for the force it realises (paper II-C 2)). ``balance_shift=True`` plans
+that shift for F_def instead (:func:`balance_shift`), for plans played without that controller.
 
 Sign convention: ``f_def`` is the *reaction* force on each hand (what a wrist force sensor
 reads, the force the tool exerts on the hand), world frame [N]. Pressing a saw down on the wood
@@ -229,10 +236,11 @@ class MotionConfig:
     posture_cost: float = 3e-2
     """Cost of the PostureTask regulariser towards the starting posture [1/rad]."""
     smooth_cost: float = 0.1
-    """Cost of a PostureTask towards the previous sample's solution [1/rad] (smooth plans)."""
+    """Cost of a PostureTask towards the previous sample's solution [1/rad] (smooth plans; in
+    the reach stage only, so that it does not hold the torque optimisation back)."""
     load_cost_weight: float = 0.3
-    """Cost of the LoadTask (error ``tau / tau_max``, unitless); low, so it acts in the null
-    space of the hand, foot and CoM tasks."""
+    """Cost of the LoadTask (error ``tau / tau_max``, unitless) against the posture regulariser
+    in the torque distribution stage (which holds the hand, foot and CoM tasks exactly)."""
     load_gain: float = 1.0
     """Gain of the LoadTask: full Gauss-Newton steps, made safe by the step halving of stage 2."""
     damping: float = 1e-4
