@@ -602,7 +602,8 @@ def solve_stand_pose(model: mujoco.MjModel, n_iter: int = 600) -> np.ndarray:
     posture = mink.PostureTask(model, cost=0.01)
     posture.set_target(q0)
     tasks.append(posture)
-    limits = [mink.ConfigurationLimit(model)]
+    # Keep 10 deg away from the joint limits, so that the controller has room to move.
+    limits = [mink.ConfigurationLimit(model, min_distance_from_limits=np.radians(10.0))]
     for _ in range(n_iter):
         vel = mink.solve_ik(cfg, tasks, 0.02, "daqp", damping=1e-3, limits=limits)
         cfg.integrate_inplace(vel, 0.02)
