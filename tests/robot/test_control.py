@@ -132,8 +132,10 @@ def test_target_clamping(model: mujoco.MjModel) -> None:
 
 
 def _step_response(balance: bool) -> tuple[float, float, float]:
-    """Step of the press target 5 -> 15 N per hand against the bar: overshoot [%], 5 %
-    settling time [s], steady-state error of the sum [N]."""
+    """Step of the press target 5 -> 15 N per hand against the bar.
+
+    Returns overshoot [%], 5 % settling time [s] and steady-state error of the sum [N].
+    """
     config = replace(SimConfig(), controller=ControllerConfig(balance=balance))
     sim = ToolSim(config, record=True)
     sim.reset(seed=0)

@@ -86,7 +86,7 @@ def test_limits(model: mujoco.MjModel) -> None:
 
 
 def test_unknown_scene_lists_valid_names() -> None:
-    with pytest.raises(ValueError, match="humanoid.*workbench"):
+    with pytest.raises(ValueError, match=r"humanoid.*workbench"):
         humanoid.load_model("garage")
 
 
@@ -97,7 +97,7 @@ def test_stand_keyframe_feet_flat_hands_on_tool(model: mujoco.MjModel) -> None:
         assert data.site(foot).xmat.reshape(3, 3)[2, 2] > np.cos(np.radians(1.0))
     for hand, grip in humanoid.TOOL_GRIPS.items():
         assert np.linalg.norm(data.site(hand).xpos - data.site(grip).xpos) < 2e-3
-    cop, polygon, margin = humanoid.balance_state(model, data)
+    _, polygon, margin = humanoid.balance_state(model, data)
     assert margin > 0.05
     com = humanoid.robot_com(model, data)
     assert humanoid.polygon_margin(com[:2], polygon) > 0.05
