@@ -24,13 +24,22 @@ def thermal_cmd(
     from rich.table import Table
 
     from latr.robot import thermal
+    from latr.robot.motion import MotionError
 
+    if tool not in thermal.TOOLS:
+        raise typer.BadParameter(f"unknown tool {tool!r}; valid tools: {list(thermal.TOOLS)}")
     console = Console()
-    with Progress(console=console) as bar:
-        ids = {v: bar.add_task(f"IK {v}", total=samples) for v in thermal.VARIANTS}
-        result = thermal.compare_session(
-            tool, strokes, samples, dt, progress=lambda v, i: bar.update(ids[v], completed=i + 1)
-        )
+    try:
+        with Progress(console=console) as bar:
+            ids = {v: bar.add_task(f"IK {v}", total=samples) for v in thermal.VARIANTS}
+
+            def advance(variant: str, i: int) -> None:
+                bar.update(ids[variant], completed=i + 1)
+
+            result = thermal.compare_session(tool, strokes, samples, dt, progress=advance)
+    except MotionError as err:
+        console.print(f"[red]motion generation failed:[/red] {err}")
+        raise typer.Exit(1) from err
     s = thermal.summary(result)
     peaks = s["peak_temperature"]
     table = Table(
