@@ -116,3 +116,11 @@ def test_thermal_command_prints_and_writes_the_comparison(tmp_path: Path) -> Non
     assert summary["load_cost"]["optimized"] < summary["load_cost"]["plain"]
     assert summary["hottest"]["optimized"][1] < summary["hottest"]["plain"][1]
     assert max(summary["hand_error_mm"].values()) < 3.0
+
+
+def test_thermal_command_rejects_an_unknown_tool(tmp_path: Path) -> None:
+    result = CliRunner().invoke(
+        app, ["robot", "thermal", "--tool", "chisel", "--out", str(tmp_path)]
+    )
+    assert result.exit_code == 2
+    assert "valid tools" in result.output
