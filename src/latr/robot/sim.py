@@ -34,8 +34,9 @@ from latr.robot import humanoid
 from latr.robot.control import (
     ControllerConfig,
     ControlOutput,
-    DifferentialIK,
+    PlanSampler,
     RealTimeController,
+    WholeBodyIK,
     tool_axes,
 )
 from latr.robot.types import HANDS, MotionPlan
@@ -173,15 +174,16 @@ def stroke_plan(
     dt: float = 0.02,
     press: float = 6.0,
     friction: float = 0.35,
-    ik_iters: int = 3,
+    ik_iters: int = 6,
 ) -> MotionPlan:
     """A simple hacksaw stroke: push the tool forward by ``stroke`` and pull it back.
 
     Fallback plan when :mod:`latr.robot.motion` is not used: from the ``stand`` keyframe, the
     hands move together along the tool's x axis by ``stroke (1 - cos(2 pi t / T)) / 2``, feet
-    and CoM fixed, solved by the controller's differential IK (a few Newton steps per sample on
-    a kinematic copy). ``f_def`` (heuristic, paper II-A) presses each hand with ``press`` and
-    expects a friction reaction ``-friction * press * sign(v)`` along the stroke.
+    and CoM fixed. ``f_def`` (heuristic, paper II-A) presses each hand with ``press`` and
+    expects a friction reaction ``-friction * press * sign(v)`` along the stroke. The IK is the
+    controller's :class:`~latr.robot.control.WholeBodyIK` (soles and CoM held, hands moved),
+    warm-started from sample to sample.
 
     Args:
         model: the ``workbench`` scene.
@@ -196,14 +198,11 @@ def stroke_plan(
         The plan.
     """
     base = stand_plan(model, duration, dt)
-    ik = DifferentialIK(model, ControllerConfig())
+    ik = WholeBodyIK(model, ControllerConfig(), PlanSampler(model, base))
     data = mujoco.MjData(model)
     data.qpos[:] = base.qpos[0]
     mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
     axis = data.body(humanoid.TOOL_BODY).xmat.reshape(3, 3)[:, 0].copy()
-    hand0 = base.hand_pos[0].copy()
-    com0 = humanoid.robot_com(model, data)
     n = base.qpos.shape[0]
     t = np.arange(n) * dt
     s = 0.5 * stroke * (1 - np.cos(2 * np.pi * t / duration))
@@ -211,22 +210,14 @@ def stroke_plan(
     qpos = base.qpos.copy()
     hand_pos = base.hand_pos.copy()
     tool_pose = base.tool_pose.copy()
-    joints = humanoid.qpos_indices(model, humanoid.IK_JOINTS)
     tool_adr = int(model.jnt_qposadr[model.joint(humanoid.TOOL_BODY).id])
-    q = base.qpos[0].copy()
     for i in range(n):
-        target = hand0 + s[i] * axis
+        offset = np.tile(s[i] * axis, (2, 1))
         for _ in range(ik_iters):
-            data.qpos[:] = q
-            mujoco.mj_kinematics(model, data)
-            mujoco.mj_comPos(model, data)
-            cur = np.stack([data.site(h).xpos for h in HANDS])
-            dcom = com0[:2] - humanoid.robot_com(model, data)[:2]
-            dq = ik.solve(data, target - cur, dcom)
-            q[joints] += dq
+            q = ik.step(0.0, base.qpos[0], offset, np.zeros(2))
         q[tool_adr : tool_adr + 3] = base.tool_pose[0, :3] + s[i] * axis
         qpos[i] = q
-        hand_pos[i] = target
+        hand_pos[i] = base.hand_pos[0] + offset
         tool_pose[i, :3] = base.tool_pose[0, :3] + s[i] * axis
     f_def = np.zeros((n, 2, 3))
     f_def[:, :, 2] = press
@@ -270,6 +261,7 @@ class ToolSim:
         self._cop = np.zeros(2)
         self._margin = 0.0
         self._rng = np.random.default_rng(0)
+        self._instabilities = 0
         self._edge_site = (
             self.model.site("tool_edge").id
             if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "tool_edge") >= 0
@@ -309,6 +301,7 @@ class ToolSim:
         d.time = 0.0
         mujoco.mj_forward(m, d)
         self.controller.reset()
+        self._instabilities = self._instability_count()
         self.trace = []
         self._target_tool = None
         self._target_world = None
@@ -349,11 +342,25 @@ class ToolSim:
         return self.controller.sampler.f_def(float(self.data.time))
 
     # ---------------------------------------------------------------- stepping
+    def _instability_count(self) -> int:
+        w = self.data.warning
+        return sum(
+            int(w[k].number)
+            for k in (
+                mujoco.mjtWarning.mjWARN_BADQPOS,
+                mujoco.mjtWarning.mjWARN_BADQVEL,
+                mujoco.mjtWarning.mjWARN_BADQACC,
+            )
+        )
+
     def _check_fall(self) -> tuple[str, np.ndarray, float]:
         """Fall test after a tick: ``(reason or "", cop [2], cop margin [m])``."""
         m, d = self.model, self.data
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             return "non-finite state", np.full(2, np.nan), -np.inf
+        if self._instability_count() != self._instabilities:
+            # MuJoCo found NaN/Inf/huge values and reset the state by itself.
+            return "non-finite state (simulator reset)", np.full(2, np.nan), -np.inf
         cop, _, margin = self._balance(d)
         if humanoid.base_tilt(m, d) > self.config.max_tilt:
             return "base tilt", cop, margin
