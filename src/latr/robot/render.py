@@ -10,9 +10,12 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from latr.robot.types import MotionPlan
 
 
 def ensure_gl() -> None:
@@ -142,7 +145,7 @@ class StrokeRun(NamedTuple):
 
 def stroke_motion(
     stroke: float = 0.10, duration: float = 1.6, press: float = 16.0, drive: float = 12.0
-) -> tuple[object, str]:
+) -> tuple[MotionPlan, str]:
     """The stroke to play back: motion generation's sawing stroke when available.
 
     Uses :func:`latr.robot.motion.sawing_stroke` and :func:`latr.robot.motion.generate_motion`
@@ -181,7 +184,7 @@ def stroke_motion(
 
 
 def run_stroke(
-    plan: object,
+    plan: MotionPlan,
     balance: bool,
     label: str,
     extra_pull: float = 0.0,
@@ -209,7 +212,7 @@ def run_stroke(
 
     config = SimConfig()
     config = replace(config, controller=replace(config.controller, balance=balance))
-    sim = ToolSim(config, plan=plan, record=True)  # type: ignore[arg-type]
+    sim = ToolSim(config, plan=plan, record=True)
     sim.reset(seed=0)
     tool = sim.model.body(humanoid.TOOL_BODY).id
 
