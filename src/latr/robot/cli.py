@@ -14,6 +14,9 @@ def thermal_cmd(
     samples: int = typer.Option(40, help="Samples per stroke."),
     dt: float = typer.Option(0.1, help="Time between samples [s]."),
     out: str = typer.Option("docs/results/robot", help="Folder for thermal_<tool>.png/json/txt."),
+    weights: str = typer.Option(
+        "limits", help="Optimised objective: limits = sum (tau/tau_max)^2, heat = motor heating."
+    ),
 ) -> None:
     """Motor heat over a session: plain IK vs torque distribution optimisation (paper II-A)."""
     import json
@@ -28,6 +31,8 @@ def thermal_cmd(
 
     if tool not in thermal.TOOLS:
         raise typer.BadParameter(f"unknown tool {tool!r}; valid tools: {list(thermal.TOOLS)}")
+    if weights not in thermal.WEIGHTS:
+        raise typer.BadParameter(f"unknown weights {weights!r}; valid: {list(thermal.WEIGHTS)}")
     console = Console()
     try:
         with Progress(console=console) as bar:
@@ -36,7 +41,9 @@ def thermal_cmd(
             def advance(variant: str, i: int) -> None:
                 bar.update(ids[variant], completed=i + 1)
 
-            result = thermal.compare_session(tool, strokes, samples, dt, progress=advance)
+            result = thermal.compare_session(
+                tool, strokes, samples, dt, progress=advance, weights=weights
+            )
     except MotionError as err:
         console.print(f"[red]motion generation failed:[/red] {err}")
         raise typer.Exit(1) from err
@@ -66,11 +73,11 @@ def thermal_cmd(
         console.print(line)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
-    stem = folder / f"thermal_{tool}"
+    stem = folder / (f"thermal_{tool}" + ("" if weights == "limits" else f"_{weights}"))
     thermal.plot_session(result, stem.with_suffix(".png"))
     stem.with_suffix(".json").write_text(json.dumps(s, indent=1) + "\n")
     with stem.with_suffix(".txt").open("w") as fh:
-        fh.write(f"$ latr robot thermal --strokes {strokes} --tool {tool}\n")
+        fh.write(f"$ latr robot thermal --strokes {strokes} --tool {tool} --weights {weights}\n")
         Console(file=fh, width=100).print(table)
         fh.write("\n".join(lines) + "\n")
     console.print(f"wrote {stem}.png, .json, .txt")
@@ -114,7 +121,7 @@ def plot_cmd(
 
     import numpy as np
     from rich.console import Console
-    from rich.progress import Progress, TaskID
+    from rich.progress import Progress
     from rich.table import Table
 
     from latr.robot import render
@@ -133,13 +140,14 @@ def plot_cmd(
     with Progress(console=console) as bar:
         for balance, extra, label in variants:
             task = bar.add_task(label, total=frames)
-
-            def advance(k: int, task: TaskID = task) -> None:
-                bar.update(task, completed=k + 1)
-
             runs.append(
                 render.run_stroke(
-                    plan, balance, label, extra_pull=extra, n_frames=frames, progress=advance
+                    plan,
+                    balance,
+                    label,
+                    extra_pull=extra,
+                    n_frames=frames,
+                    progress=lambda k, t=task: bar.update(t, completed=k + 1),
                 )
             )
     table = Table(title="Stroke traces")
