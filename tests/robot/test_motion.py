@@ -325,3 +325,21 @@ def test_invalid_inputs_raise(model: mujoco.MjModel, stroke: tuple[np.ndarray, n
         MotionConfig(solver="no_such_solver")
     with pytest.raises(MotionError, match="no site named"):
         motion.generate_motion(humanoid.load_model("humanoid"), poses, f_def, DT)
+
+
+def test_joint_weights_steer_the_torque_distribution(
+    model: mujoco.MjModel, stroke: tuple[np.ndarray, np.ndarray], plans: dict[str, MotionPlan]
+) -> None:
+    poses, f_def = stroke
+    names = humanoid.JOINT_NAMES
+    weights = tuple(5.0 if name.endswith("knee") else 1.0 for name in names)
+    plan = motion.generate_motion(
+        model, poses[:4], f_def[:4], DT, MotionConfig(joint_weights=weights)
+    )
+    knees = [names.index("r_knee"), names.index("l_knee")]
+    uniform = motion.plan_load(model, plans["optimized"]).tau[:4, knees]
+    weighted = motion.plan_load(model, plan, MotionConfig(joint_weights=weights)).tau[:, knees]
+    assert np.abs(weighted).mean() < 0.8 * np.abs(uniform).mean()
+    assert motion.hand_residuals(model, plan).max() < 1e-3
+    with pytest.raises(MotionError, match="joint_weights must be 30 non-negative"):
+        motion.generate_motion(model, poses, f_def, DT, MotionConfig(joint_weights=(1.0, 2.0)))

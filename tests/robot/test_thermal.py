@@ -124,3 +124,20 @@ def test_thermal_command_rejects_an_unknown_tool(tmp_path: Path) -> None:
     )
     assert result.exit_code == 2
     assert "valid tools" in result.output
+
+
+def test_heat_weights_follow_the_motors_heating() -> None:
+    params = ThermalParams.from_limits(np.array([300.0, 220.0, 100.0, 30.0, 10.0]))
+    w = thermal.heat_weights(params)
+    assert np.sqrt(np.mean(w**2)) == pytest.approx(1.0)
+    # w^2 proportional to R_th R (tau_max / k_tau)^2: same class scales with tau_max^2.
+    assert (w[0] / w[1]) ** 2 == pytest.approx((300.0 / 220.0) ** 2)
+    rise = [
+        6.6 * 1.2 * (300 / 9.6) ** 2,
+        7.8 * 0.8 * (100 / 5.0) ** 2,
+        16.0 * 2.3 * (30 / 1.6) ** 2,
+    ]
+    assert (w[0] / w[2]) ** 2 == pytest.approx(rise[0] / rise[1])
+    assert (w[0] / w[3]) ** 2 == pytest.approx(rise[0] / rise[2])
+    with pytest.raises(ValueError, match="valid weights"):
+        thermal.compare_session("saw", weights="torque")

@@ -241,6 +241,10 @@ class MotionConfig:
     load_cost_weight: float = 0.3
     """Cost of the LoadTask (error ``tau / tau_max``, unitless) against the posture regulariser
     in the torque distribution stage (which holds the hand, foot and CoM tasks exactly)."""
+    joint_weights: tuple[float, ...] | None = None
+    """Relative weight ``w_j`` of each actuated joint (model order) in the optimised objective
+    ``sum_j (w_j tau_j / tau_max_j)^2``; None: all 1, the load cost itself. E.g.
+    :func:`latr.robot.thermal.heat_weights` weighs joints by their motors' heating."""
     load_gain: float = 1.0
     """Gain of the LoadTask: full Gauss-Newton steps, made safe by the step halving of stage 2."""
     damping: float = 1e-4
@@ -349,6 +353,15 @@ class _Layout:
         self.act_dofs = np.asarray(act_dofs)
         self.joint_names = tuple(names)
         self.tau_max = np.asarray(limits)
+        if config.joint_weights is None:
+            self.joint_weights = np.ones(len(names))
+        else:
+            self.joint_weights = np.asarray(config.joint_weights, dtype=float)
+            if self.joint_weights.shape != (len(names),) or np.any(self.joint_weights < 0):
+                raise MotionError(
+                    f"joint_weights must be {len(names)} non-negative numbers (one per actuated "
+                    f"joint, in the order {self.joint_names}), got {config.joint_weights}"
+                )
 
         if config.foot_half_size is not None:
             self.foot_half = np.asarray(config.foot_half_size, dtype=float)
@@ -460,7 +473,9 @@ class _StaticSolver:
             self._g_hands[:] = 0.5 * layout.tool_mass * model.opt.gravity
         self.tool_weight_share = self._g_hands.copy()
         """Tool weight carried by each hand ``[2, 3]`` [N] (zero without include_tool_weight)."""
-        w = 1.0 / layout.tau_max
+        self.weights = layout.joint_weights
+        """Relative weight of each joint's scaled torque in the load objective ``[nu]``."""
+        w = self.weights / layout.tau_max
         self._w2 = w**2
         self._build_selectors()
 
@@ -629,11 +644,11 @@ class RobotComTask(mink.Task):
 
 
 class LoadTask(mink.Task):
-    """Torque distribution task: error ``tau(q) / tau_max`` so the QP lowers the load cost.
+    """Torque distribution task: error ``w tau(q) / tau_max`` so the QP lowers the load cost.
 
-    The static torques come from :class:`_StaticSolver` with the current hand forces; the
-    Jacobian ``d(tau / tau_max) / dq`` is by forward finite differences on the robot's degrees
-    of freedom (the tool's are left at zero).
+    The static torques come from :class:`_StaticSolver` with the current hand forces; ``w`` are
+    ``MotionConfig.joint_weights`` (default 1). The Jacobian ``d(w tau / tau_max) / dq`` is by
+    forward finite differences on the robot's degrees of freedom (the tool's are left at zero).
     """
 
     def __init__(self, solver: _StaticSolver, cost: float, gain: float, eps: float) -> None:
@@ -651,8 +666,9 @@ class LoadTask(mink.Task):
         self.f_hands = np.zeros((2, 3))
 
     def scaled_torque(self, qpos: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
-        """``tau / tau_max`` at ``qpos [nq]``, ``[nu]`` (``active``: see :class:`_StaticSolver`)."""
-        return self.solver(qpos, self.f_hands, active).tau / self.solver.layout.tau_max
+        """``w tau / tau_max`` at ``qpos [nq]``, ``[nu]`` (``active``: as in ``_StaticSolver``)."""
+        tau = self.solver(qpos, self.f_hands, active).tau
+        return self.solver.weights * tau / self.solver.layout.tau_max
 
     def compute_error(self, configuration: mink.Configuration) -> np.ndarray:
         """Scaled static torques ``[nu]``."""
@@ -734,7 +750,7 @@ def generate_motion(
             force needs a joint torque beyond its limit, or the feet cannot balance it.
     """
     config = config or MotionConfig()
-    tool_poses = np.asarray(tool_poses, dtype=float)
+    tool_poses = np.array(tool_poses, dtype=float)
     f_def = np.asarray(f_def, dtype=float)
     n = tool_poses.shape[0]
     if tool_poses.ndim != 2 or tool_poses.shape[1] != 7 or n == 0:
@@ -743,6 +759,10 @@ def generate_motion(
         raise ValueError(f"f_def must be [N, 2, 3] = [{n}, 2, 3], got {f_def.shape}")
     if dt <= 0:
         raise ValueError(f"dt must be positive, got {dt}")
+    norms = np.linalg.norm(tool_poses[:, 3:], axis=1)
+    if np.any(norms < 1e-9):
+        raise ValueError("tool_poses have a zero quaternion")
+    tool_poses[:, 3:] /= norms[:, None]
 
     layout = _Layout(model, config)
     statics = _StaticSolver(model, layout, config)

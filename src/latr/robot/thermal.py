@@ -172,6 +172,25 @@ class ThermalParams:
         }
 
 
+def heat_weights(params: ThermalParams) -> np.ndarray:
+    """Joint weights for the torque distribution that make its objective the motors' heat.
+
+    With ``w_j^2`` proportional to the steady-state rise at the torque limit,
+    ``R_th R (tau_max / k_tau)^2``, the optimised ``sum_j (w_j tau_j / tau_max_j)^2`` is
+    proportional to the sum of the motors' steady-state temperature rises (use as
+    ``MotionConfig(joint_weights=tuple(heat_weights(params)))``).
+
+    Args:
+        params: thermal parameters of the actuated joints (model order).
+
+    Returns:
+        ``[nj]`` weights, root-mean-square 1.
+    """
+    a = params.arrays()
+    rise = a["R_th"] * a["R"] * (a["tau_max"] / a["k_tau"]) ** 2
+    return np.sqrt(rise / rise.mean())
+
+
 def copper_loss(torques: np.ndarray, params: ThermalParams) -> np.ndarray:
     """Heat ``R i^2`` dissipated in each motor, with ``i = tau / k_tau``.
 
@@ -266,12 +285,17 @@ def session_temperature(
 TOOLS = ("saw", "planer")
 """Strokes :func:`compare_session` can generate (``latr.robot.motion`` heuristics)."""
 
+WEIGHTS = ("limits", "heat")
+"""Joint weightings of the optimised load: ``limits`` = sum (tau / tau_max)^2 (the load cost),
+``heat`` = :func:`heat_weights` (the motors' steady-state heating)."""
+
 
 class SessionComparison(NamedTuple):
     """Plain IK against IK with torque distribution optimisation over one long session.
 
     Attributes:
         tool: stroke used (one of :data:`TOOLS`).
+        weights: joint weighting of the optimised objective (one of :data:`WEIGHTS`).
         joint_names: actuated joints ``[nj]``.
         tau_max: their torque limits ``[nj]`` [N m].
         dt: sample period [s]; one stroke lasts ``n_samples * dt``.
@@ -284,6 +308,7 @@ class SessionComparison(NamedTuple):
     """
 
     tool: str
+    weights: str
     joint_names: tuple[str, ...]
     tau_max: np.ndarray
     dt: float
@@ -305,6 +330,7 @@ def compare_session(
     n_samples: int = 40,
     dt: float = 0.1,
     progress: Callable[[str, int], None] | None = None,
+    weights: str = "limits",
 ) -> SessionComparison:
     """Generate one stroke with and without the torque optimisation and heat the motors.
 
@@ -320,6 +346,7 @@ def compare_session(
         n_samples: samples per stroke.
         dt: sample period [s].
         progress: called with the variant name and the index of each finished IK sample.
+        weights: joint weighting of the optimised objective, one of :data:`WEIGHTS`.
 
     Returns:
         :class:`SessionComparison`.
@@ -330,6 +357,8 @@ def compare_session(
 
     if tool not in TOOLS:
         raise ValueError(f"unknown tool {tool!r}; valid tools: {list(TOOLS)}")
+    if weights not in WEIGHTS:
+        raise ValueError(f"unknown weights {weights!r}; valid weights: {list(WEIGHTS)}")
     model = humanoid.load_model("workbench")
     data = mujoco.MjData(model)
     data.qpos[:] = motion.initial_qpos(model)
@@ -338,20 +367,23 @@ def compare_session(
     stroke = motion.sawing_stroke if tool == "saw" else motion.planing_stroke
     tool_poses, f_def = stroke(start, n_samples)
     cost, error, taus, temps = {}, {}, {}, {}
-    params: ThermalParams | None = None
+    names = tuple(model.actuator(a).name for a in range(model.nu))
+    params = ThermalParams.from_limits(humanoid.torque_limits(model, names), names)
+    joint_weights = tuple(float(w) for w in heat_weights(params)) if weights == "heat" else None
     for variant in VARIANTS:
-        config = motion.MotionConfig(optimize_torque=variant == "optimized")
+        config = motion.MotionConfig(
+            optimize_torque=variant == "optimized", joint_weights=joint_weights
+        )
         cb = None if progress is None else (lambda i, v=variant: progress(v, i))
         plan = motion.generate_motion(model, tool_poses, f_def, dt, config, progress=cb)
         load = motion.plan_load(model, plan, config)
-        params = params or ThermalParams.from_limits(load.tau_max, load.joint_names)
         cost[variant] = float(load.cost.mean())
         error[variant] = float(motion.hand_residuals(model, plan).max())
         taus[variant] = load.tau
         temps[variant] = session_temperature(load.tau, dt, n_strokes, params)
-    assert params is not None
     return SessionComparison(
         tool=tool,
+        weights=weights,
         joint_names=params.joint_names,
         tau_max=np.asarray(params.tau_max),
         dt=dt,
@@ -376,6 +408,7 @@ def summary(result: SessionComparison) -> dict[str, Any]:
     amb = result.params.ambient
     return {
         "tool": result.tool,
+        "weights": result.weights,
         "n_strokes": result.n_strokes,
         "stroke_s": result.stroke_tau["plain"].shape[0] * result.dt,
         "session_s": result.temps["plain"].shape[0] * result.dt,
