@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import replace
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -95,7 +96,10 @@ def test_a_fall_is_detected_and_ends_stepping_without_nan() -> None:
         assert np.all(np.isfinite(np.asarray(value, dtype=float)))
 
 
-def test_non_finite_state_is_a_fall_not_a_crash() -> None:
+def test_non_finite_state_is_a_fall_not_a_crash(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT here
     sim = ToolSim()
     sim.reset(seed=0)
 
@@ -195,7 +199,7 @@ def _can_render() -> bool:
 
 
 @pytest.mark.skipif(not _can_render(), reason="no offscreen OpenGL (MUJOCO_GL=egl/osmesa)")
-def test_cli_show_writes_a_picture(tmp_path) -> None:
+def test_cli_show_writes_a_picture(tmp_path: Path) -> None:
     from latr.cli import app
 
     out = tmp_path / "robot.png"
