@@ -121,7 +121,7 @@ def plot_cmd(
 
     import numpy as np
     from rich.console import Console
-    from rich.progress import Progress
+    from rich.progress import Progress, TaskID
     from rich.table import Table
 
     from latr.robot import render
@@ -140,14 +140,13 @@ def plot_cmd(
     with Progress(console=console) as bar:
         for balance, extra, label in variants:
             task = bar.add_task(label, total=frames)
+
+            def advance(k: int, task: TaskID = task) -> None:
+                bar.update(task, completed=k + 1)
+
             runs.append(
                 render.run_stroke(
-                    plan,
-                    balance,
-                    label,
-                    extra_pull=extra,
-                    n_frames=frames,
-                    progress=lambda k, t=task: bar.update(t, completed=k + 1),
+                    plan, balance, label, extra_pull=extra, n_frames=frames, progress=advance
                 )
             )
     table = Table(title="Stroke traces")
