@@ -451,9 +451,10 @@ def plot_session(result: SessionComparison, path: Path, n_joints: int = 4) -> No
         ax.plot(t_min, opt[:, j], color=color, lw=1.2, ls="--", label=f"{name} optimised")
     ax.set_xlabel("session time [min]")
     ax.set_ylabel("motor temperature [°C]")
+    objective = "" if result.weights == "limits" else f", {result.weights}-weighted"
     ax.set_title(
         f"{result.n_strokes} {result.tool} strokes: plain IK (solid) vs torque distribution "
-        f"optimisation (dashed)",
+        f"optimisation{objective} (dashed)",
         fontsize=10,
     )
     ax.grid(alpha=0.3)
