@@ -50,9 +50,11 @@ class ControllerConfig:
     """Virtual stiffness K per tool axis [N/m] pulling the offset back to the plan; against a
     surface the steady-state force error is K times the offset (sub-newton for millimetre
     offsets). Stiffer along the stroke so that friction does not eat the planned stroke."""
-    force_axes: tuple[bool, bool, bool] = (True, False, True)
-    """Tool axes under force control: (push/pull x, lateral y, press z); paper IV-B controls the
-    push/pull and press directions. Other axes follow the plan."""
+    force_axes: tuple[bool, bool, bool] = (True, True, True)
+    """Tool axes under force control: (push/pull x, lateral y, press z). Paper IV-B sets targets
+    in the push/pull and press directions; the lateral target is 0 (from a ``[2, 2]`` target),
+    which keeps the two hands from squeezing the tool sideways when servo sag and the plan
+    disagree by millimetres. An axis set to False follows the plan in position only."""
     max_offset: float = 0.06
     """Bound on each component of a hand's admittance offset [m]."""
     max_hand_force: float = 60.0
@@ -79,10 +81,10 @@ class ControllerConfig:
     ik_update_ticks: int = 5
     """The IK gain matrix (weighted damped pseudo-inverse of the task Jacobian) is recomputed
     every this many ticks (100 Hz at 500 Hz ticks) and applied to the offsets every tick."""
-    com_filter_hz: float = 0.5
-    """Cut-off of the low-pass filter smoothing the feed-forward CoM shift [Hz]. The hands are
-    in stiff contact with the work piece, so fast whole-body motion disturbs the contact force;
-    a slow CoM shift keeps the force step response within ~15 % overshoot."""
+    com_filter_hz: float = 1.5
+    """Natural frequency of the critically damped filter smoothing the feed-forward CoM shift
+    [Hz]. The hands are in stiff contact with the work piece, so fast whole-body motion disturbs
+    the contact force, and a fast CoM shift moves the CoP backwards first (inverted pendulum)."""
 
 
 class ControlOutput(NamedTuple):
@@ -499,6 +501,7 @@ class RealTimeController:
         self.xd = np.zeros((2, 3))
         self.f_filt: np.ndarray | None = None
         self.com_filt = np.zeros(2)
+        self.com_vel = np.zeros(2)
         self.n_clamped = 0
         self.ik.reset()
 
@@ -537,19 +540,22 @@ class RealTimeController:
             self.f_filt = self.f_filt + alpha * (f - self.f_filt)
         return self.f_filt.copy()
 
-    def tick(self, data: mujoco.MjData, f_target: np.ndarray) -> ControlOutput:
+    def tick(
+        self, data: mujoco.MjData, f_target: np.ndarray, t: float | None = None
+    ) -> ControlOutput:
         """Compute the joint position commands for this physics tick.
 
         Args:
             data: current simulator state (after the last ``mj_step``).
             f_target: target reaction force per hand, world ``[2, 3]`` [N] (``F_ref`` or
                 ``F_def``); clamp it beforehand with :meth:`clamp_targets`.
+            t: plan time [s]; default ``data.time``.
 
         Returns:
             The commands and the controller's internal signals.
         """
         c = self.config
-        t = float(data.time)
+        t = float(data.time) if t is None else t
         i, j, a = self.sampler._index(t)
         q_plan = self.sampler.qpos(t)
         hand_plan = (1 - a) * self.sampler.plan.hand_pos[i] + a * self.sampler.plan.hand_pos[j]
@@ -580,11 +586,15 @@ class RealTimeController:
             norm = float(np.hypot(com_goal[0], com_goal[1]))
             if norm > c.max_com_shift:
                 com_goal *= c.max_com_shift / norm
-        tau_c = 1.0 / (2 * np.pi * c.com_filter_hz)
-        self.com_filt = self.com_filt + self.dt / (self.dt + tau_c) * (com_goal - self.com_filt)
+        # Critically damped second-order filter: the CoM shift has no acceleration jump, which
+        # would push the CoP the other way first (c - h/g c'' of the linear inverted pendulum).
+        w = 2 * np.pi * c.com_filter_hz
+        acc = w * w * (com_goal - self.com_filt) - 2 * w * self.com_vel
+        self.com_vel = (self.com_vel + self.dt * acc) / (1 + self.dt * 2 * w)
+        self.com_filt = self.com_filt + self.dt * self.com_vel
         com_shift = self.com_filt.copy()
         # 3) joint offsets by differential IK, clamped to the joint limits (paper II-C 3)).
-        q_ik = self.ik.step(float(data.time), q_plan, self.x, com_shift)
+        q_ik = self.ik.step(t, q_plan, self.x, com_shift)
         dq = q_ik[self.q_adr][self.ik_pos] - q_plan[self.q_adr][self.ik_pos]
         q_cmd = np.clip(q_ik[self.q_adr], self.lo, self.hi)
         ctrl = np.zeros(self.model.nu)

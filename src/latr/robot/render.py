@@ -99,7 +99,7 @@ def show_robot(out: Path, width: int = 640, height: int = 480) -> Path:
     mujoco.mj_forward(model, data)
     images = render_views(model, data, ("front", "side"), width, height)
     fig, axes = plt.subplots(1, 2, figsize=(2 * width / 100, height / 100 + 0.5), dpi=100)
-    for ax, img, title in zip(axes, images, ("front-left", "right side"), strict=True):
+    for ax, img, title in zip(axes, images, ("front-left", "left side"), strict=True):
         ax.imshow(img)
         ax.set_title(title, fontsize=10)
         ax.axis("off")
@@ -197,8 +197,9 @@ def run_stroke(
         plan: :class:`~latr.robot.types.MotionPlan`.
         balance: feed-forward balance compensation on/off.
         label: description.
-        extra_pull: additional reaction along -x on the tool [N], applied by a tick callback and
-            added to the targets (a stronger cut), to show the balance compensation.
+        extra_pull: additional reaction along -x on the tool [N] (ramped in over 0.8 s),
+            applied by a tick callback and added to the targets (a stronger cut), to show the
+            balance compensation.
         n_frames: frames to run (default: the plan's duration).
         progress: called with the frame index.
 
@@ -216,15 +217,18 @@ def run_stroke(
     sim.reset(seed=0)
     tool = sim.model.body(humanoid.TOOL_BODY).id
 
+    def ramp(t: float) -> float:
+        return min(t / 0.8, 1.0)  # the extra resistance builds up over 0.8 s
+
     def pull(model: object, data: object) -> None:
-        data.xfrc_applied[tool, 0] = -extra_pull  # type: ignore[attr-defined]
+        data.xfrc_applied[tool, 0] = -extra_pull * ramp(data.time)  # type: ignore[attr-defined]
 
     if extra_pull:
         sim.add_tick_callback(pull)
     frames = n_frames or round(sim.controller.sampler.duration / 0.02)
     for k in range(frames):
         f_def = sim.controller.sampler.sample(float(sim.data.time))[2].copy()
-        f_def[:, 0] -= extra_pull / 2
+        f_def[:, 0] -= extra_pull / 2 * ramp(float(sim.data.time))
         sim.set_target_forces(f_def)
         obs = sim.step_frame()
         if progress is not None:

@@ -73,8 +73,9 @@ class SimConfig:
     force_noise: float = 0.0
     """Std of white noise added to the wrist forces of each observation [N]."""
     settle_ticks: int = 150
-    """Ticks simulated at reset with the servos holding the plan's first sample (0.3 s), before
-    time 0, so that a plan whose first posture is not the settled keyframe starts at rest."""
+    """Controller ticks simulated at reset at plan time 0 (0.3 s), tracking ``F_def`` of the
+    first sample, so that the episode starts at rest even when the plan's first posture is not
+    the settled keyframe."""
 
 
 class FrameObservation(NamedTuple):
@@ -296,11 +297,15 @@ class ToolSim:
         else:
             d.ctrl[humanoid.actuator_ids(m)] = self.plan.qpos[0][humanoid.qpos_indices(m)]
         mujoco.mj_forward(m, d)
+        self.controller.reset()
+        # Settle under the controller at plan time 0, tracking F_def(0): the servos' sag and the
+        # hand-tool-bar contact reach equilibrium before the episode starts.
+        f0, _ = self.controller.clamp_targets(self.controller.sampler.f_def(0.0))
         for _ in range(self.config.settle_ticks):
+            d.ctrl[:] = self.controller.tick(d, f0, t=0.0).ctrl
             mujoco.mj_step(m, d)
         d.time = 0.0
         mujoco.mj_forward(m, d)
-        self.controller.reset()
         self._instabilities = self._instability_count()
         self.trace = []
         self._target_tool = None
