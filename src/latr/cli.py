@@ -156,6 +156,21 @@ def reproduce_pendulum(
     typer.echo(f"wrote {out / 'fig3.png'}, {out / 'table1.csv'}, {out / 'table1.md'}")
 
 
+@reproduce_app.command("sensitivity")
+def reproduce_sensitivity(
+    out: Annotated[Path, typer.Option(help="output directory (resumes what it holds)")],
+    ir: float = 1.0,
+    seeds: Annotated[int, typer.Option(min=1)] = 2,
+    episodes: Annotated[int, typer.Option(min=1)] = 200,
+    workers: Annotated[int | None, typer.Option(help="parallel processes (default: CPUs)")] = None,
+) -> None:
+    """LATR under several (N_demo_ini, r_d): sensitivity.md and sensitivity.png."""
+    from latr.experiments.pendulum import sensitivity
+
+    sensitivity(out, ir=ir, seeds=seeds, episodes=episodes, workers=workers)
+    typer.echo((out / "sensitivity.md").read_text())
+
+
 @app.command()
 def plot(
     run_dir: Annotated[Path, typer.Argument(help="a run directory or a sweep directory")],
