@@ -213,3 +213,10 @@ def test_cli_show_writes_a_picture(tmp_path: Path) -> None:
     )
     assert result.exit_code == 0, result.output
     assert out.stat().st_size > 1000
+
+
+def test_a_pull_that_tips_the_robot_is_survived_with_compensation() -> None:
+    _, _, off_fell = _pull_run(balance=False, pull=80.0)
+    on_min, on_final, on_fell = _pull_run(balance=True, pull=80.0)
+    assert off_fell  # the 80 N pull tips the uncompensated robot onto its heels
+    assert not on_fell and on_min > 0.005 and on_final > 0.07

@@ -150,16 +150,19 @@ def plot_cmd(
                 )
             )
     table = Table(title="Stroke traces")
-    for col in ("run", "fell", "mean |F-F_ref| z [N]", "mean |F-F_ref| x [N]", "min CoP margin"):
+    cols = ("run", "fell", "mean |F-F_ref| z", "mean |F-F_ref| x", "min margin", "margin 2nd half")
+    for col in cols:
         table.add_column(col, justify="right")
     for r in runs:
         err = np.abs(r.f_act - r.f_target)
+        half = r.cop_margin[len(r.cop_margin) // 2 :]
         table.add_row(
             r.label,
             str(r.fallen),
-            f"{err[:, :, 2].mean():.2f}",
-            f"{err[:, :, 0].mean():.2f}",
+            f"{err[:, :, 2].mean():.2f} N",
+            f"{err[:, :, 0].mean():.2f} N",
             f"{1000 * r.cop_margin.min():.1f} mm",
+            f"{1000 * half.mean():.1f} mm",
         )
     console.print(table)
     path = render.plot_traces(runs, Path(out), f"Hacksaw stroke ({source.split(' ')[0]})")

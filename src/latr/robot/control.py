@@ -78,9 +78,9 @@ class ControllerConfig:
     """Weight of the hand orientation rows (kept at the plan's orientation)."""
     com_weight: float = 10.0
     """Weight of the horizontal CoM rows."""
-    ik_update_ticks: int = 5
+    ik_update_ticks: int = 10
     """The IK gain matrix (weighted damped pseudo-inverse of the task Jacobian) is recomputed
-    every this many ticks (100 Hz at 500 Hz ticks) and applied to the offsets every tick."""
+    every this many ticks (50 Hz at 500 Hz ticks); the Newton step with it runs every tick."""
     com_filter_hz: float = 1.5
     """Natural frequency of the critically damped filter smoothing the feed-forward CoM shift
     [Hz]. The hands are in stiff contact with the work piece, so fast whole-body motion disturbs
@@ -484,6 +484,10 @@ class RealTimeController:
             float(model.body_subtreemass[model.body(humanoid.TOOL_BODY).id]) if has_tool else 0.0
         )
         self.compensator = WristCompensator(model, self.tool_share)
+        self._mask = np.array(self.config.force_axes, dtype=float)
+        self._m = np.asarray(self.config.admittance_mass, dtype=float)
+        self._d = np.asarray(self.config.admittance_damping, dtype=float)
+        self._k = np.asarray(self.config.admittance_stiffness, dtype=float)
         self._ctrl_lo = model.actuator_ctrlrange[:, 0].copy()
         self._ctrl_hi = model.actuator_ctrlrange[:, 1].copy()
         self._tool_id = (
@@ -562,7 +566,7 @@ class RealTimeController:
         com_plan = (1 - a) * self.sampler.com[i] + a * self.sampler.com[j]
         f_act = self.filter_forces(self.measured_forces(data))
         axes = data.xmat[self._tool_id].reshape(3, 3) if self._tool_id >= 0 else np.eye(3)
-        mask = np.array(c.force_axes, dtype=float)
+        mask = self._mask
         # 1) impedance control in the tool frame (paper II-C 1)): offset from the force error.
         err_tool = (f_act - f_target) @ axes * mask
         x_tool = self.x @ axes
@@ -571,9 +575,9 @@ class RealTimeController:
             x_tool,
             xd_tool,
             err_tool,
-            np.asarray(c.admittance_mass),
-            np.asarray(c.admittance_damping),
-            np.asarray(c.admittance_stiffness),
+            self._m,
+            self._d,
+            self._k,
             self.dt,
         )
         x_tool = np.clip(x_tool * mask, -c.max_offset, c.max_offset)

@@ -363,9 +363,6 @@ class ToolSim:
         m, d = self.model, self.data
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             return "non-finite state", np.full(2, np.nan), -np.inf
-        if self._instability_count() != self._instabilities:
-            # MuJoCo found NaN/Inf/huge values and reset the state by itself.
-            return "non-finite state (simulator reset)", np.full(2, np.nan), -np.inf
         cop, _, margin = self._balance(d)
         if humanoid.base_tilt(m, d) > self.config.max_tilt:
             return "base tilt", cop, margin
@@ -423,6 +420,11 @@ class ToolSim:
                             ),
                         )
                     )
+                if not reason and ticks == self.config.frame_ticks:
+                    if self._instability_count() != self._instabilities:
+                        # MuJoCo found NaN/Inf/huge values and reset the state by itself
+                        # (checked once per frame).
+                        reason = "non-finite state (simulator reset)"
                 if reason:
                     self.fallen = True
                     self.fall_reason = reason
