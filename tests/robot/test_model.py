@@ -170,6 +170,6 @@ def test_support_polygon_and_cop_under_a_pull(model: mujoco.MjModel) -> None:
     assert cop[0] < 0.0  # pulled towards the heels
     via_ft = humanoid.BalanceMonitor(model, source="ankle_ft")(data)
     via_contacts = humanoid.BalanceMonitor(model, source="contacts")(data)
-    np.testing.assert_allclose(via_ft[0], cop, atol=2e-3)
+    np.testing.assert_allclose(via_ft[0], cop, atol=2e-4)
     np.testing.assert_allclose(via_contacts[0], cop, atol=1e-9)
     assert via_ft[2] == pytest.approx(humanoid.polygon_margin(cop, polygon), abs=2e-3)

@@ -427,7 +427,7 @@ class BalanceMonitor:
         )  # [2, 4, 3]
         self.pyramidal = model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         self.cache_tol = 2e-4
-        """The polygon is recomputed when a sole moves (or rotates) more than this [m]."""
+        """The polygon is recomputed when a sole's centre moves more than this [m]."""
         self._cache: tuple | None = None
 
     def foot_forces(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -458,22 +458,32 @@ class BalanceMonitor:
         return pos, fn, foot
 
     def ankle_cops(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
-        """Per-foot CoP from the ankle F/T sensors: ``(cop [2, 2] [m], normal force [2] [N])``."""
-        rot = data.site_xmat[self._ft_site].reshape(2, 3, 3)
-        p = data.site_xpos[self._ft_site]
-        force = -np.einsum("kij,kj->ki", rot, data.sensordata[self._ft_f]) - self._ft_weight
-        lever = data.subtree_com[self._ft_body] - p
-        w = self._ft_weight[:, 2]
-        # torque of the foot weight about the sensor: lever x (0, 0, w)
-        torque = -np.einsum("kij,kj->ki", rot, data.sensordata[self._ft_t])
-        torque[:, 0] -= lever[:, 1] * w
-        torque[:, 1] += lever[:, 0] * w
-        h = p[:, 2] - data.site_xpos[self._ft_sole][:, 2]
-        fz = force[:, 2]
-        safe = np.where(np.abs(fz) > 1e-6, fz, 1.0)
-        cops = np.empty((2, 2))
-        cops[:, 0] = p[:, 0] + (-torque[:, 1] - h * force[:, 0]) / safe
-        cops[:, 1] = p[:, 1] + (torque[:, 0] - h * force[:, 1]) / safe
+        """Per-foot CoP from the ankle F/T sensors: ``(cop [2, 2] [m], normal force [2] [N])``.
+
+        Plain-float arithmetic: this runs every controller tick.
+        """
+        cops = np.zeros((2, 2))
+        fz = np.zeros(2)
+        sd = data.sensordata
+        for i, (af, at, site, body, mass, sole) in enumerate(self._ft):
+            r = data.site_xmat[site].tolist()
+            f = sd[af : af + 3].tolist()
+            tq = sd[at : at + 3].tolist()
+            px, py, pz = data.site_xpos[site].tolist()
+            cx, cy, _ = data.subtree_com[body].tolist()
+            w = GRAVITY * mass  # foot weight, acting down at its centre of mass
+            # ground force on the foot = -(R f_sensor) - m g  (static foot)
+            fx = -(r[0] * f[0] + r[1] * f[1] + r[2] * f[2])
+            fy = -(r[3] * f[0] + r[4] * f[1] + r[5] * f[2])
+            fzi = -(r[6] * f[0] + r[7] * f[1] + r[8] * f[2]) + w
+            # ground torque about the sensor = -(R tau_sensor) - (c - p) x (0, 0, -w)
+            tx = -(r[0] * tq[0] + r[1] * tq[1] + r[2] * tq[2]) + (cy - py) * w
+            ty = -(r[3] * tq[0] + r[4] * tq[1] + r[5] * tq[2]) - (cx - px) * w
+            h = pz - float(data.site_xpos[sole][2])
+            fz[i] = fzi
+            if abs(fzi) > 1e-6:
+                cops[i, 0] = px + (-ty - h * fx) / fzi
+                cops[i, 1] = py + (tx - h * fy) / fzi
         return cops, fz
 
     def __call__(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, float]:
@@ -491,9 +501,7 @@ class BalanceMonitor:
             loaded = tuple(i for i in range(2) if float(fn[foot == i].sum()) > self.min_force)
         if not loaded:
             return cop, np.zeros((0, 2)), -np.inf
-        key = np.concatenate(
-            (data.geom_xpos[self.sole_geoms].ravel(), data.geom_xmat[self.sole_geoms].ravel())
-        )
+        key = data.geom_xpos[self.sole_geoms]  # a tilting sole moves its centre too
         if (
             self._cache is None
             or self._cache[0] != loaded
