@@ -150,6 +150,8 @@ def test_frame_timing_and_tick_hook() -> None:
         assert obs.time == pytest.approx(0.02 * (k + 1))
         assert obs.hand_force.shape == (2, 2) and obs.hand_force_world.shape == (2, 3)
     assert len(calls) == 30
+    assert sim.frame_dt == pytest.approx(0.02)
+    assert sim.plan_frames == 80  # the default stand plan lasts 1.6 s
 
 
 def test_seeded_resets_are_reproducible() -> None:

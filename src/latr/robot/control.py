@@ -281,7 +281,9 @@ class WholeBodyIK:
     def _targets(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         i, j, a = self.sampler._index(t)
         pos = (1 - a) * self.site_pos[i] + a * self.site_pos[j]
-        rot = self.site_rot[i] if a < 0.5 else self.site_rot[j]
+        # linear blend of the two samples' frames: the skew-part error below is defined for it
+        # and avoids a jump of the orientation target between samples
+        rot = self.site_rot[i] if a == 0.0 else (1 - a) * self.site_rot[i] + a * self.site_rot[j]
         com = (1 - a) * self.com[i] + a * self.com[j]
         return pos, rot, com
 

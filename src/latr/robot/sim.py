@@ -269,6 +269,16 @@ class ToolSim:
             else -1
         )
 
+    @property
+    def frame_dt(self) -> float:
+        """Robot time of one learning frame [s] (``timestep * frame_ticks``)."""
+        return self.config.timestep * self.config.frame_ticks
+
+    @property
+    def plan_frames(self) -> int:
+        """Frames that cover the plan once (e.g. 80 for a 1.6 s stroke, paper IV-B)."""
+        return max(1, round(self.controller.sampler.duration / self.frame_dt))
+
     # ---------------------------------------------------------------- set-up
     def add_tick_callback(self, fn: TickCallback) -> None:
         """Run ``fn(model, data)`` every tick before ``mj_step`` (process model hook)."""
