@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -198,11 +199,13 @@ def _can_render() -> bool:
     from latr.robot import render
 
     render.ensure_gl()
-    try:
-        with mujoco.Renderer(humanoid.load_model("humanoid"), 32, 32):
-            return True
-    except Exception:
-        return False
+    with warnings.catch_warnings():  # GLFW complains when there is no display
+        warnings.simplefilter("ignore")
+        try:
+            with mujoco.Renderer(humanoid.load_model("humanoid"), 32, 32):
+                return True
+        except Exception:
+            return False
 
 
 @pytest.mark.skipif(not _can_render(), reason="no offscreen OpenGL (MUJOCO_GL=egl/osmesa)")
