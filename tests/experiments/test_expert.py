@@ -123,3 +123,9 @@ def test_cli_train_and_record(tmp_path: Path) -> None:
     assert len(load_demonstrations(out)) == 2
     result = runner.invoke(app, ["record", "--model", str(tmp_path / "no.zip"), "--out", str(out)])
     assert result.exit_code != 0
+
+
+def test_cli_default_matches_config() -> None:
+    from latr.experiments.expert_cli import DEFAULT_TIMESTEPS
+
+    assert DEFAULT_TIMESTEPS == ExpertConfig().total_timesteps

@@ -31,7 +31,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from latr.core.teacher import Demonstration, Teacher, TeachingError
 from latr.envs import ENV_ID, SparseCartPoleEnv
-from latr.teachers.policy import PolicyLike, _to_env_action, as_action_fn
+from latr.teachers.policy import PolicyLike, PolicyTeacher, as_action_fn, to_env_action
 from latr.teachers.recorded import (
     default_pendulum_demos_path,
     default_pendulum_expert_path,
@@ -44,6 +44,7 @@ __all__ = [
     "default_pendulum_expert_path",
     "evaluate_success",
     "load_pendulum_expert",
+    "make_pendulum_expert_teacher",
     "record_demonstrations",
     "train_pendulum_expert",
 ]
@@ -57,17 +58,20 @@ class ExpertConfig:
     """Hyper-parameters of the pendulum expert's DQN.
 
     Defaults are RL Baselines3 Zoo's tuned DQN for CartPole (``hyperparams/dqn.yml``,
-    ``CartPole-v1``) with the paper's Q-network in place of the zoo's 256-256 ReLU one.
+    ``CartPole-v1``) with the paper's Q-network (150-150 tanh) in place of the zoo's 256-256
+    ReLU one and the paper's learning rate (0.001) in place of the zoo's 2.3e-3, trained twice as
+    long. With the zoo's rate one seed in four never balanced; with these defaults seeds 0-7 all
+    reached 50/50 selection episodes and 100/100 test episodes (``docs/pendulum.md``).
     """
 
     env_id: str = "CartPole-v1"
     """Training env: Gymnasium's dense cart-pole (+1 per frame), same physics as the sparse env."""
     max_episode_steps: int = 200
     """Training episode length: the paper's 200 frames (IV-A-1), i.e. ``CartPole-v0``'s limit."""
-    total_timesteps: int = 50_000
-    """Environment frames of training (zoo: 5e4)."""
-    learning_rate: float = 2.3e-3
-    """Adam step size (zoo)."""
+    total_timesteps: int = 100_000
+    """Environment frames of training, at most (zoo: 5e4); training usually stops earlier."""
+    learning_rate: float = 1e-3
+    """Adam step size: the paper's 0.001 (IV-A-1; zoo: 2.3e-3, less reliable with tanh)."""
     batch_size: int = 64
     """Minibatch size (zoo)."""
     buffer_size: int = 100_000
@@ -119,7 +123,7 @@ def evaluate_success(
         obs, _ = env.reset(seed=seed + i)
         while True:
             obs, _, terminated, truncated, info = env.step(
-                _to_env_action(act(obs), env.action_space)
+                to_env_action(act(obs), env.action_space)
             )
             if terminated or truncated:
                 successes += bool(info.get("is_success", False))
@@ -293,9 +297,12 @@ def record_demonstrations(
 def make_pendulum_expert_teacher(
     model: PolicyLike | None = None, success_only: bool = True
 ) -> Teacher:
-    """A live :class:`~latr.teachers.policy.PolicyTeacher` around the (shipped) expert."""
-    from latr.teachers.policy import PolicyTeacher
+    """A live :class:`~latr.teachers.policy.PolicyTeacher` around the (shipped) expert.
 
+    Args:
+        model: the expert (default: :func:`load_pendulum_expert`'s shipped one).
+        success_only: a failed episode is a failed teaching (``None``).
+    """
     return PolicyTeacher(
         load_pendulum_expert() if model is None else model,
         gym.make(ENV_ID),

@@ -12,6 +12,9 @@ from typing import Annotated
 import numpy as np
 import typer
 
+DEFAULT_TIMESTEPS = 100_000
+"""Default of ``--timesteps``: :attr:`latr.experiments.expert.ExpertConfig.total_timesteps`."""
+
 app = typer.Typer(
     help="The inverted pendulum's teacher: a trained DQN expert and its recorded episodes.",
     no_args_is_help=True,
@@ -23,8 +26,8 @@ def train(
     out: Annotated[Path, typer.Option(help="Where to save the Stable-Baselines3 .zip.")],
     seed: Annotated[int, typer.Option(help="DQN seed (network init, exploration, resets).")] = 0,
     timesteps: Annotated[
-        int, typer.Option(help="Training frames on dense CartPole (200/ep).")
-    ] = 50_000,
+        int, typer.Option(help="Most training frames on dense CartPole (200/ep).")
+    ] = DEFAULT_TIMESTEPS,
     eval_episodes: Annotated[
         int, typer.Option(help="Sparse episodes for the final success rate.")
     ] = 100,

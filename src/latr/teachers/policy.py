@@ -64,7 +64,7 @@ def as_action_fn(policy: PolicyLike) -> Callable[[np.ndarray], Any]:
     )
 
 
-def _to_env_action(action: Any, action_space: gym.Space) -> Any:
+def to_env_action(action: Any, action_space: gym.Space) -> Any:
     """Convert a policy's output (numpy scalar / 0-d array for Discrete) to the env's type."""
     if isinstance(action_space, gym.spaces.Discrete):
         return int(np.asarray(action).reshape(()))
@@ -140,7 +140,7 @@ class PolicyTeacher:
             k: [] for k in ("obs", "next_obs", "rewards", "terminated", "truncated", "actions")
         }
         for _ in range(self.max_frames):
-            action = _to_env_action(self._act(obs), self.action_space)
+            action = to_env_action(self._act(obs), self.action_space)
             obs2, reward, terminated, truncated, info = self.env.step(action)
             rows["obs"].append(np.array(obs, copy=True))
             rows["next_obs"].append(np.array(obs2, copy=True))
