@@ -10,9 +10,9 @@ sparse reward.
 
 Retrain and re-record the shipped artefacts with (see ``docs/pendulum.md``)::
 
-    python -m latr.experiments.expert_cli train --out src/latr/data/pendulum_expert.zip --seed 0
-    python -m latr.experiments.expert_cli record --model src/latr/data/pendulum_expert.zip \
-        --episodes 50 --out src/latr/data/pendulum_expert_demos.npz --seed 0
+    latr expert train --out src/latr/data/pendulum_expert.zip --seed 0 --eval-episodes 1000
+    latr expert record --model src/latr/data/pendulum_expert.zip --episodes 50 \
+        --out src/latr/data/pendulum_expert_demos.npz --seed 0
 """
 
 from __future__ import annotations
