@@ -52,7 +52,7 @@ def test_reproduce_writes_and_resumes(tmp_path, tiny):
     reproduce(out, tiny, workers=1, show_progress=False)
     assert (out / "runs" / "dqn" / "seed0" / "summary.json").stat().st_mtime_ns == stamp
     # another sweep's settings in the same directory is refused
-    with pytest.raises(ValueError, match="other settings"):
+    with pytest.raises(ValueError, match="other settings or another teacher"):
         reproduce(out, replace(tiny, episodes=13), workers=1, show_progress=False)
 
 

@@ -99,9 +99,19 @@ class PendulumSettings:
         return asdict(self)
 
 
+def teacher_sha256() -> str:
+    """SHA-256 of the shipped expert record that teaches the pendulum."""
+    import hashlib
+
+    from latr.teachers.recorded import default_pendulum_demos_path
+
+    return hashlib.sha256(default_pendulum_demos_path().read_bytes()).hexdigest()
+
+
 def settings_from_dict(d: dict[str, Any]) -> PendulumSettings:
     """Inverse of :meth:`PendulumSettings.to_dict` (reads ``settings.json``)."""
     d = dict(d)
+    d.pop("teacher_sha256", None)
     d["irs"] = tuple(d["irs"])
     dqn = dict(d["dqn"])
     dqn["net_arch"] = tuple(dqn["net_arch"])
@@ -175,15 +185,17 @@ def reproduce(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     settings_file = out / "settings.json"
+    # The teacher is part of the experiment: a sweep resumes only with the same record.
+    wanted = {**settings.to_dict(), "teacher_sha256": teacher_sha256()}
     if settings_file.exists():
         old = json.loads(settings_file.read_text())
-        if old != json.loads(json.dumps(settings.to_dict())):
+        if old != json.loads(json.dumps(wanted)):
             raise ValueError(
-                f"{out} holds a sweep with other settings ({settings_file}); choose another --out "
-                "or remove it"
+                f"{out} holds a sweep with other settings or another teacher record "
+                f"({settings_file}); choose another --out or remove it"
             )
     else:
-        write_text_atomic(settings_file, json.dumps(settings.to_dict(), indent=2))
+        write_text_atomic(settings_file, json.dumps(wanted, indent=2))
     todo = [k for k in settings.runs() if not (k.directory(out) / "summary.json").exists()]
     if todo:
         _run_all(todo, settings, out, workers or os.cpu_count() or 1, show_progress)

@@ -256,11 +256,25 @@ def run_training(
         "requests": model.latr.n_requests if isinstance(model, LATRMixin) else 0,
         "taught": model.latr.n_taught if isinstance(model, LATRMixin) else 0,
         "dqn": asdict(spec.dqn) if spec.algorithm.lower() == "dqn" else None,
-        "teacher": getattr(teacher, "source", type(teacher).__name__) if teacher else None,
+        "teacher": describe_teacher(teacher),
     }
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=2))
     env.close()
     return summary
+
+
+def describe_teacher(teacher: Teacher | None) -> dict[str, Any] | None:
+    """Provenance of a teacher for ``summary.json``: its class, and its file and hash if any."""
+    if teacher is None:
+        return None
+    desc: dict[str, Any] = {"class": type(teacher).__name__}
+    path = getattr(teacher, "path", None)
+    if path is not None and Path(path).is_file():
+        import hashlib
+
+        desc["path"] = str(path)
+        desc["sha256"] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return desc
 
 
 def _fmt(x: float | None) -> str | float:
