@@ -78,8 +78,8 @@ class PolicyTeacher:
         policy: a Stable-Baselines3 model (greedy) or a callable ``obs -> action``.
         env: a Gymnasium id (made here) or an env instance owned by the teacher — never the
             learner's env, whose episode the teaching would otherwise disturb.
-        seed: default for ``reset(seed=...)`` bookkeeping; each ``demonstrate`` call draws its
-            episode seed from the passed generator, so ``seed`` only seeds the action space.
+        seed: seeds the env's action space. Episodes are not seeded by it: each
+            ``demonstrate`` call draws its reset seed from the generator it is given.
         success_only: if true, an episode that did not end with ``info["is_success"]`` is a
             failed teaching (``None``, paper III-B "teaching was not successful").
         max_frames: safety cap on an episode's length for envs without their own time limit.
