@@ -4,7 +4,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from conftest import NeverTeaches
+from conftest import NeverTeaches, balance
 from stable_baselines3 import DQN, TD3
 
 from latr.core.teacher import TeachingError
@@ -85,11 +85,11 @@ def test_ir_zero_never_requests(dqn_kwargs, teacher):
     assert model.latr.n_requests == 0
 
 
-def test_train_twice_identical(dqn_kwargs, teacher):
+def test_train_twice_identical(dqn_kwargs):
     cfg = LATRConfig(window=1, interval=2, improve_threshold=10.0)
 
     def run():
-        t = PolicyTeacher(teacher._act, ENV_ID, seed=0)
+        t = PolicyTeacher(balance, ENV_ID, seed=0)
         m = LATRDQN("MlpPolicy", gym.make(ENV_ID), latr_config=cfg, teacher=t, **dqn_kwargs)
         learn_episodes(m, 10)
         return m
