@@ -184,3 +184,12 @@ def test_generality_td3_with_box_actions():
     assert model.latr.n_taught == 2  # e = 4, 5
     assert "estimator/r2" in model.logger.name_to_value
     assert np.all(np.abs(model.latr.demo_buffer.actions[: len(model.latr.demo_buffer)]) <= 10)
+
+
+def test_estimator_after_replay_ring_wraps(dqn_kwargs, teacher):
+    cfg = LATRConfig(window=1, interval=2, improve_threshold=math.inf)
+    kwargs = {**dqn_kwargs, "buffer_size": 150}
+    model = LATRDQN("MlpPolicy", gym.make(ENV_ID), latr_config=cfg, teacher=teacher, **kwargs)
+    learn_episodes(model, 12)
+    assert model.replay_buffer.full
+    assert model.latr.history[-1].estimator_score > 0.8

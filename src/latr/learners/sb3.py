@@ -425,13 +425,15 @@ class LATRMixin(OffPolicyAlgorithm):
     def _fit_estimator(self) -> FitResult:
         rb = self.replay_buffer
         assert rb is not None
-        n = rb.buffer_size if rb.full else rb.pos
-        # Rows in insertion order, so that the held-out rows stay the same as the buffer grows.
-        order = np.arange(n) if not rb.full else (rb.pos + np.arange(n)) % n
+        # Rows in insertion order, so that the held-out rows stay the same as the buffer grows;
+        # views while the ring has not wrapped, a reordered copy after.
+        rows: slice | np.ndarray = slice(0, rb.pos)
+        if rb.full:
+            rows = (rb.pos + np.arange(rb.buffer_size)) % rb.buffer_size
         return self.latr.estimator.fit(
-            rb.observations[order, 0],
-            rb.next_observations[order, 0],
-            rb.actions[order, 0],
+            rb.observations[rows, 0],
+            rb.next_observations[rows, 0],
+            rb.actions[rows, 0],
             self.latr.rng,
         )
 
