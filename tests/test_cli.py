@@ -83,3 +83,12 @@ def test_reproduce_quick_cli(tmp_path):
     )
     assert "latr_ir10.0" in text and (out / "fig3.png").is_file()
     assert "wrote" in _ok(["plot", str(out)])
+
+
+def test_evaluate_saved_agent(tmp_path):
+    out = tmp_path / "run"
+    _ok(["train", "--out", str(out), "--episodes", "3", "--ir", "none"])
+    text = _ok(["evaluate", str(out), "--episodes", "2", "--epsilon", "0", "--epsilon", "1"])
+    assert "success_eps0=" in text and "success_eps1=0.0" in text  # all-random play never stands
+    assert (out / "evaluation.md").is_file()
+    assert "no saved agent" in " ".join(_err(["evaluate", str(tmp_path)]).split())

@@ -3,6 +3,7 @@
 ``latr train``                 one run (plain or LATR) with its logs and saved agent
 ``latr reproduce pendulum``    Fig. 3 and Table I of the paper (IV-A)
 ``latr plot DIR``              figures of a run or a sweep directory
+``latr evaluate DIR``          success of saved agents, greedy and epsilon-greedy
 ``latr bench``                 per-frame learning latency against plain SB3 DQN
 ``latr expert ...``            train and record the pendulum's expert teacher
 ``latr robot ...``             the simulated humanoid of Section II
@@ -194,6 +195,27 @@ def plot(
     except (FileNotFoundError, ValueError) as err:
         _fail(str(err))
     typer.echo(f"wrote {path}")
+
+
+@app.command()
+def evaluate(
+    run_dir: Annotated[Path, typer.Argument(help="a run directory or a sweep directory")],
+    episodes: Annotated[int, typer.Option(min=1)] = 50,
+    env: str = "latr/SparseCartPole-v0",
+    epsilon: Annotated[
+        list[float] | None, typer.Option(help="repeatable; default 0 and 0.2")
+    ] = None,
+) -> None:
+    """Success of saved agents on fresh episodes, greedy and epsilon-greedy."""
+    from latr.experiments.evaluate import evaluate as run_evaluation
+
+    try:
+        rows = run_evaluation(run_dir, env, episodes, tuple(epsilon or (0.0, 0.2)))
+    except (FileNotFoundError, ValueError) as err:
+        _fail(str(err))
+    for row in rows:
+        typer.echo("  ".join(f"{k}={v}" for k, v in row.items()))
+    typer.echo(f"wrote {run_dir / 'evaluation.md'}")
 
 
 @app.command()

@@ -335,9 +335,13 @@ def plot_fig3(
     sweep: dict[str, list[dict[str, np.ndarray]]],
     settings: PendulumSettings,
     path: Path,
-    smooth: int = 10,
+    smooth: int = 50,
 ) -> None:
-    """Fig. 3: mean +- 1 sigma over seeds of the episode reward (moving average), per algorithm."""
+    """Fig. 3: mean +- 1 sigma over seeds of the episode reward (moving average), per algorithm.
+
+    The paper does not say how its curves are smoothed; a trailing mean over ``smooth``
+    episodes (default 50) is applied per run before averaging over seeds.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -361,7 +365,7 @@ def plot_fig3(
         ylim=(-1.05, 1.05),
         title="Inverted pendulum: learning curves (mean ± 1σ over seeds)",
     )
-    ax.legend(loc="lower right")
+    ax.legend(loc="upper left", fontsize=8)
     ax.grid(alpha=0.3)
     paper = ", ".join(
         f"{k.removeprefix('latr_')}: {v}" for k, v in PAPER_REQUESTS.items() if k != "dqn"

@@ -1,0 +1,99 @@
+"""Success of trained agents outside training: greedy, and under the training's epsilon.
+
+The learning curves of Fig. 3 are training episodes, played epsilon-greedily (epsilon = 0.2).
+Under that noise even the expert teacher stands 195 frames in only part of its episodes, so
+the curves understate what an agent has learned. ``latr evaluate DIR`` plays each saved agent
+of a run (or of every finished run of a sweep) on fresh seeded episodes, greedily and with
+epsilon-greedy noise, and writes ``evaluation.csv`` / ``evaluation.md`` beside them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import latr.envs  # noqa: F401  (registers the project's environments)
+from latr.experiments.runner import write_text_atomic
+from latr.learners.sb3 import load_agent
+
+EVAL_SEED = 100_000
+"""First reset seed of evaluation episodes, apart from training seeds."""
+
+
+def success_rate(
+    act: Any, env_id: str, n_episodes: int, epsilon: float, rng: np.random.Generator
+) -> float:
+    """Fraction of ``n_episodes`` ending with ``info["is_success"]``.
+
+    Args:
+        act: a model with SB3's ``predict`` (used greedily) or a callable obs -> action.
+        env_id: a registered Gymnasium id whose env reports ``is_success``.
+        n_episodes: episodes to play (reset seeds ``EVAL_SEED + i``).
+        epsilon: probability of a uniformly random action per frame.
+        rng: generator of the random actions.
+    """
+    env = gym.make(env_id)
+    policy = (lambda o: act.predict(o, deterministic=True)[0]) if hasattr(act, "predict") else act
+    wins = 0
+    for i in range(n_episodes):
+        obs, _ = env.reset(seed=EVAL_SEED + i)
+        done, info = False, dict[str, Any]()
+        while not done:
+            if rng.random() < epsilon:
+                action = int(rng.integers(env.action_space.n))  # type: ignore[attr-defined]
+            else:
+                action = int(np.asarray(policy(obs)).item())
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+        wins += bool(info.get("is_success", False))
+    env.close()
+    return wins / n_episodes
+
+
+def run_dirs(path: Path) -> list[Path]:
+    """The finished runs under ``path`` (itself, or ``path/runs/<algo>/seed<N>``)."""
+    if (path / "agent").is_dir():
+        return [path]
+    found = sorted(p.parent for p in path.glob("runs/*/seed*/agent") if (p / "latr.json").is_file())
+    if not found:
+        raise FileNotFoundError(
+            f"no saved agent under {path} (expected agent/ or runs/*/seed*/agent)"
+        )
+    return found
+
+
+def evaluate(
+    path: str | Path,
+    env_id: str = "latr/SparseCartPole-v0",
+    n_episodes: int = 50,
+    epsilons: Sequence[float] = (0.0, 0.2),
+    seed: int = 0,
+) -> list[dict[str, Any]]:
+    """Evaluate every saved agent under ``path``; writes ``evaluation.csv`` and ``.md`` there."""
+    path = Path(path)
+    rows = []
+    for d in run_dirs(path):
+        model = load_agent(d / "agent")
+        row: dict[str, Any] = {"run": str(d.relative_to(path)) if d != path else d.name}
+        for eps in epsilons:
+            rng = np.random.default_rng(seed)
+            row[f"success_eps{eps:g}"] = success_rate(model, env_id, n_episodes, eps, rng)
+        rows.append(row)
+    header = list(rows[0])
+    write_text_atomic(
+        path / "evaluation.csv",
+        "\n".join([",".join(header), *(",".join(str(r[h]) for h in header) for r in rows)]) + "\n",
+    )
+    lines = [
+        f"# Success of the trained agents on {n_episodes} fresh episodes",
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+        *("| " + " | ".join(str(r[h]) for h in header) + " |" for r in rows),
+    ]
+    write_text_atomic(path / "evaluation.md", "\n".join(lines) + "\n")
+    return rows
