@@ -367,13 +367,11 @@ def plot_fig3(
     )
     ax.legend(loc="upper left", fontsize=8)
     ax.grid(alpha=0.3)
-    paper = ", ".join(
-        f"{k.removeprefix('latr_')}: {v}" for k, v in PAPER_REQUESTS.items() if k != "dqn"
-    )
+    paper = " / ".join(f"{v}" for k, v in PAPER_REQUESTS.items() if k != "dqn")
     ax2.set(
         xlabel="episode",
         ylabel="teaching requests (cumulative, mean)",
-        title=f"Requests (paper's totals: {paper})",
+        title=f"Requests (paper's totals for ir = 0.5 / 1 / 10: {paper})",
     )
     ax2.title.set_fontsize(9)
     ax2.grid(alpha=0.3)
