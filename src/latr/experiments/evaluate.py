@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 import latr.envs  # noqa: F401  (registers the project's environments)
-from latr.experiments.runner import write_text_atomic
+from latr.experiments.runner import write_rows_csv, write_text_atomic
 from latr.learners.sb3 import load_agent
 
 EVAL_SEED = 100_000
@@ -84,10 +84,7 @@ def evaluate(
             row[f"success_eps{eps:g}"] = success_rate(model, env_id, n_episodes, eps, rng)
         rows.append(row)
     header = list(rows[0])
-    write_text_atomic(
-        path / "evaluation.csv",
-        "\n".join([",".join(header), *(",".join(str(r[h]) for h in header) for r in rows)]) + "\n",
-    )
+    write_rows_csv(path / "evaluation.csv", rows)
     lines = [
         f"# Success of the trained agents on {n_episodes} fresh episodes",
         "",

@@ -31,7 +31,14 @@ from typing import Any
 import numpy as np
 
 from latr.core.estimator import EstimatorConfig
-from latr.experiments.runner import DQNSettings, TrainSpec, read_episodes, write_text_atomic
+from latr.experiments.runner import (
+    DQNSettings,
+    TrainSpec,
+    read_episodes,
+    save_figure,
+    write_rows_csv,
+    write_text_atomic,
+)
 from latr.learners.sb3 import LATRConfig
 
 ENV_ID = "latr/SparseCartPole-v0"
@@ -265,11 +272,7 @@ def write_results(out: Path, settings: PendulumSettings) -> None:
     if not sweep:
         return
     rows = table1_rows(sweep, settings)
-    header = list(rows[0])
-    write_text_atomic(
-        out / "table1.csv",
-        "\n".join([",".join(header), *(",".join(str(r[h]) for h in header) for r in rows)]) + "\n",
-    )
+    write_rows_csv(out / "table1.csv", rows)
     write_text_atomic(out / "table1.md", table1_markdown(rows, settings))
     plot_fig3(sweep, settings, out / "fig3.png")
 
@@ -377,10 +380,7 @@ def plot_fig3(
     ax2.grid(alpha=0.3)
     ax2.legend(loc="upper left")
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path)
 
 
 def requests_summary(out: Path, settings: PendulumSettings) -> str:
@@ -496,8 +496,5 @@ def _write_sensitivity(
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left")
     fig.tight_layout()
-    tmp = out / ".sensitivity.tmp.png"
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    os.replace(tmp, out / "sensitivity.png")
+    save_figure(fig, out / "sensitivity.png")
     write_text_atomic(out / "sensitivity.md", "\n".join(lines) + "\n")

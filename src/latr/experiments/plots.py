@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
-from latr.experiments.runner import read_episodes
+from latr.experiments.runner import read_episodes, save_figure
 
 
 def plot_run(run_dir: str | Path, out: str | Path | None = None, smooth: int = 10) -> Path:
@@ -51,9 +50,5 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None, smooth: int = 1
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=110)
     return path

@@ -16,7 +16,7 @@ import json
 import math
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -283,11 +283,7 @@ def _fmt(x: float | None) -> str | float:
 
 def episodes_csv(rows: list[dict[str, Any]]) -> str:
     """The text of ``episodes.csv`` for recorded rows."""
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=EPISODE_COLUMNS, restval="")
-    writer.writeheader()
-    writer.writerows(rows)
-    return buf.getvalue()
+    return episodes_csv_rows(rows, EPISODE_COLUMNS)
 
 
 def read_episodes(path: str | Path) -> dict[str, np.ndarray]:
@@ -311,4 +307,29 @@ def write_text_atomic(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file and a rename."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_rows_csv(path: Path, rows: list[dict[str, Any]]) -> None:
+    """Write dict rows (keys of the first row as header) to a CSV file atomically."""
+    write_text_atomic(path, episodes_csv_rows(rows, list(rows[0])))
+
+
+def episodes_csv_rows(rows: list[dict[str, Any]], fieldnames: Sequence[str]) -> str:
+    """CSV text of ``rows`` with the given columns (missing cells empty)."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(fieldnames), restval="")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()
+
+
+def save_figure(fig: Any, path: Path, dpi: int = 120) -> None:
+    """Save a matplotlib figure through a temporary file and a rename, then close it."""
+    import matplotlib.pyplot as plt
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    fig.savefig(tmp, dpi=dpi)
+    plt.close(fig)
     os.replace(tmp, path)
