@@ -91,6 +91,9 @@ def train(
     window: Annotated[int, typer.Option("--k", help="k of checkTeaching")] = 5,
     interval: Annotated[int, typer.Option("--m", help="m: check every m-th episode")] = 5,
     rule: Annotated[str, typer.Option(help="paper | sign_aware")] = "paper",
+    strict: Annotated[
+        bool, typer.Option(help="request when the ratio is < ir (Algorithm 2: <=)")
+    ] = False,
     n_demo_ini: float = 10.0,
     decay_ratio: Annotated[float, typer.Option(help="r_d")] = 2.0,
 ) -> None:
@@ -108,7 +111,16 @@ def train(
         latr = (
             None
             if ir_value is None
-            else LATRConfig(window, ir_value, interval, rule, n_demo_ini, decay_ratio, seed=seed)  # type: ignore[arg-type]
+            else LATRConfig(
+                window,
+                ir_value,
+                interval,
+                rule,  # type: ignore[arg-type]
+                n_demo_ini,
+                decay_ratio,
+                seed=seed,
+                strict=strict,
+            )
         )
         the_teacher = make_teacher(teacher, env, seed) if latr is not None else None
         spec = TrainSpec(env_id=env, algorithm=algo, latr=latr, seed=seed, episodes=episodes)
@@ -170,6 +182,26 @@ def reproduce_sensitivity(
 
     sensitivity(out, ir=ir, seeds=seeds, episodes=episodes, workers=workers)
     typer.echo((out / "sensitivity.md").read_text())
+
+
+@reproduce_app.command("trigger")
+def reproduce_trigger(
+    out: Annotated[Path, typer.Option(help="output directory")],
+    sweep: Annotated[
+        Path | None, typer.Option(help="a pendulum sweep whose finished runs are replayed")
+    ] = None,
+    sequences: Annotated[int, typer.Option(min=1, help="random sequences per success rate")] = 500,
+    episodes: Annotated[int, typer.Option(min=1)] = 750,
+) -> None:
+    """Requests of checkTeaching vs success rate (<= and strict <): trigger.md, trigger.png."""
+    from latr.experiments.trigger_study import TriggerStudySettings, run_study
+
+    try:
+        run_study(out, sweep, TriggerStudySettings(episodes=episodes, sequences=sequences))
+    except (FileNotFoundError, ValueError) as err:
+        _fail(str(err))
+    typer.echo((out / "trigger.md").read_text())
+    typer.echo(f"wrote {out / 'trigger.png'}")
 
 
 @app.command()

@@ -1,5 +1,6 @@
 import math
 
+import numpy as np
 import pytest
 
 from latr.core.trigger import TeachingTrigger, TriggerConfigError, improvement_ratio, window_means
@@ -85,8 +86,45 @@ def test_table1_regime_all_failures():
         {"improve_threshold": -0.1},
         {"improve_threshold": math.nan},
         {"rule": "ratio"},
+        {"strict": "yes"},
     ],
 )
 def test_bad_parameters(kwargs):
     with pytest.raises(TriggerConfigError):
         TeachingTrigger(**kwargs)
+
+
+def test_strict_comparison_turns_ties_into_no_request():
+    # all successes (or all failures): both means equal, ratio exactly 1
+    for rewards in ([1.0] * 11, [-1.0] * 11):
+        assert TeachingTrigger(improve_threshold=1.0).needs_teaching(rewards)
+        assert not TeachingTrigger(improve_threshold=1.0, strict=True).needs_teaching(rewards)
+    # below the threshold both comparisons request; ir = inf / 0 keep their meaning
+    rising = [1.0] * 6 + [0.5] * 5  # ratio 0.5
+    assert TeachingTrigger(improve_threshold=1.0, strict=True).needs_teaching(rising)
+    assert TeachingTrigger(improve_threshold=math.inf, strict=True).needs_teaching([1.0] * 11)
+    assert not TeachingTrigger(improve_threshold=0.0, strict=True).needs_teaching([-1.0] * 11)
+
+
+@pytest.mark.parametrize("rule", ["paper", "sign_aware"])
+@pytest.mark.parametrize("strict", [False, True])
+@pytest.mark.parametrize("ir", [0.0, 0.5, 1.0, 10.0, math.inf])
+def test_replay_equals_should_request(rule, strict, ir):
+    rng = np.random.default_rng(3)
+    pm1 = np.where(rng.random((4, 60)) < 0.6, 1.0, -1.0)  # many ties and zero means
+    cont = rng.normal(0.2, 1.0, (3, 60))
+    for window, interval in ((5, 5), (2, 3), (1, 1)):
+        trig = TeachingTrigger(window, ir, interval, rule, strict)
+        for rewards in (pm1, cont):
+            got = trig.replay(rewards)
+            want = [
+                [trig.should_request(list(r[: e - 1]), e) for e in range(1, r.size + 1)]
+                for r in rewards
+            ]
+            assert got.tolist() == want
+            assert trig.replay(rewards[0]).tolist() == want[0]
+
+
+def test_replay_counts_all_checks_of_a_750_episode_run():
+    # e = 15, 20, ..., 750: 148 checks, the paper's Table I count at ir = 10
+    assert TeachingTrigger(improve_threshold=math.inf).replay(np.ones(750)).sum() == 148

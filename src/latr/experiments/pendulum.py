@@ -234,6 +234,7 @@ def _run_all(
             pool.submit(_run_worker, k, settings, str(out), progress_q): k for k in todo
         }
         pending = set(futures)
+        finished_runs = 0
         while pending:
             finished, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
             while True:
@@ -249,9 +250,16 @@ def _run_all(
                 done_eps[key] = n
             for fut in finished:
                 k = futures[fut]
-                fut.result()  # re-raise a worker's error
+                summary = fut.result()  # re-raises a worker's error
                 if (k.algo, k.seed) in tasks:
                     bar.remove_task(tasks.pop((k.algo, k.seed)))
+                finished_runs += 1
+                if show_progress:  # one line per run: readable in a log file too
+                    bar.console.print(
+                        f"[{finished_runs}/{len(todo)}] {k.algo} seed {k.seed}: "
+                        f"success {summary['success_rate']:.3f}, requests {summary['requests']}, "
+                        f"{summary['wall_time_s'] / 60:.1f} min -> {k.directory(out)}"
+                    )
     manager.shutdown()
 
 

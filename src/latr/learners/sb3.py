@@ -87,6 +87,8 @@ class LATRConfig:
         estimator: the action estimator's hyper-parameters (paper IV-A: 100 ReLU, Adam 1e-3).
         seed: seed of LATR's own generator (teacher's draws, estimator minibatches, demonstration
             minibatches), separate from the algorithm's.
+        strict: checkTeaching requests when the ratio is < ir instead of the paper's <= ir (a
+            tie then counts as improved); see :mod:`latr.core.trigger`.
     """
 
     window: int = 5
@@ -98,6 +100,7 @@ class LATRConfig:
     demo_capacity: int = 200_000
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     seed: int = 0
+    strict: bool = False
 
     def __post_init__(self) -> None:
         self.trigger()  # validates k, ir, m, rule
@@ -107,7 +110,9 @@ class LATRConfig:
 
     def trigger(self) -> TeachingTrigger:
         """The checkTeaching of these parameters."""
-        return TeachingTrigger(self.window, self.improve_threshold, self.interval, self.rule)
+        return TeachingTrigger(
+            self.window, self.improve_threshold, self.interval, self.rule, self.strict
+        )
 
     def schedule(self) -> DemoSchedule:
         """The N_demo schedule of these parameters."""
