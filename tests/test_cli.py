@@ -92,3 +92,28 @@ def test_evaluate_saved_agent(tmp_path):
     assert "success_eps0=" in text and "success_eps1=0.0" in text  # all-random play never stands
     assert (out / "evaluation.md").is_file()
     assert "no saved agent" in " ".join(_err(["evaluate", str(tmp_path)]).split())
+
+
+def test_reproduce_overrides_reach_the_settings(tmp_path):
+    import json
+
+    out = tmp_path / "sweep"
+    args = ["reproduce", "pendulum", "--quick", "--seeds", "1", "--episodes", "6", "--out"]
+    _ok([*args, str(out), "--ir", "2", "--no-dqn", "--gamma", "0.9"])
+    settings = json.loads((out / "settings.json").read_text())
+    assert settings["irs"] == [2.0] and settings["include_dqn"] is False
+    assert settings["dqn"]["gamma"] == 0.9 and settings["dqn"]["target_update_interval"] == 100
+    assert sorted(p.name for p in (out / "runs").iterdir()) == ["latr_ir2.0"]
+    bad_gamma = " ".join(_err([*args, str(tmp_path / "b"), "--gamma", "1.5"]).split())
+    assert "gamma must lie in (0, 1]" in bad_gamma
+    bad_ir = " ".join(_err([*args, str(tmp_path / "c"), "--ir", "-1"]).split())
+    assert "ir must be a number >= 0" in bad_ir
+    assert not (tmp_path / "b").exists() and not (tmp_path / "c").exists()
+
+
+def test_reproduce_trigger_cli(tmp_path):
+    out = tmp_path / "trig"
+    text = _ok(["reproduce", "trigger", "--out", str(out), "--sequences", "3", "--episodes", "40"])
+    assert "## rule = paper" in text and (out / "trigger.png").is_file()
+    err = _err(["reproduce", "trigger", "--out", str(out), "--sweep", str(out)])
+    assert "not a sweep" in " ".join(err.split())

@@ -147,6 +147,14 @@ def reproduce_pendulum(
     episodes: Annotated[int | None, typer.Option(min=1, help="override episodes")] = None,
     n_demo_ini: Annotated[float | None, typer.Option(help="override N_demo_ini")] = None,
     decay_ratio: Annotated[float | None, typer.Option(help="override r_d")] = None,
+    ir: Annotated[
+        list[float] | None, typer.Option(help="LATR's ir, repeatable (default 0.5, 1, 10)")
+    ] = None,
+    dqn: Annotated[bool, typer.Option(help="include the plain DQN baseline")] = True,
+    gamma: Annotated[float | None, typer.Option(help="override the discount (0.95)")] = None,
+    target_update_interval: Annotated[
+        int | None, typer.Option(min=1, help="override the target copy interval in frames (100)")
+    ] = None,
 ) -> None:
     """DQN and LATR (ir = 0.5, 1, 10) on the sparse pendulum: fig3.png, table1.csv/.md."""
     from dataclasses import replace
@@ -159,8 +167,17 @@ def reproduce_pendulum(
         "episodes": episodes,
         "n_demo_ini": n_demo_ini,
         "decay_ratio": decay_ratio,
+        "irs": tuple(ir) if ir else None,
     }
-    s = replace(s, **{k: v for k, v in overrides.items() if v is not None})
+    s = replace(s, include_dqn=dqn, **{k: v for k, v in overrides.items() if v is not None})
+    q_overrides = {"gamma": gamma, "target_update_interval": target_update_interval}
+    s = replace(s, dqn=replace(s.dqn, **{k: v for k, v in q_overrides.items() if v is not None}))
+    if any(x < 0 or x != x for x in s.irs):
+        _fail(f"ir must be a number >= 0 (or inf), got {list(s.irs)}")
+    if not 0.0 < s.dqn.gamma <= 1.0:
+        _fail(f"gamma must lie in (0, 1], got {s.dqn.gamma}")
+    if not s.irs and not s.include_dqn:
+        _fail("nothing to run: give --ir or keep --dqn")
     try:
         reproduce(out, s, workers=workers)
     except ValueError as err:
