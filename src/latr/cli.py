@@ -170,7 +170,7 @@ def reproduce_pendulum(
         "irs": tuple(ir) if ir else None,
     }
     s = replace(s, include_dqn=dqn, **{k: v for k, v in overrides.items() if v is not None})
-    q_overrides = {"gamma": gamma, "target_update_interval": target_update_interval}
+    q_overrides: dict[str, Any] = {"gamma": gamma, "target_update_interval": target_update_interval}
     s = replace(s, dqn=replace(s.dqn, **{k: v for k, v in q_overrides.items() if v is not None}))
     if any(x < 0 or x != x for x in s.irs):
         _fail(f"ir must be a number >= 0 (or inf), got {list(s.irs)}")
