@@ -221,6 +221,30 @@ def reproduce_trigger(
     typer.echo(f"wrote {out / 'trigger.png'}")
 
 
+@app.command("compare")
+def compare_sweeps(
+    sweeps: Annotated[list[Path], typer.Argument(help="sweep directories")],
+    out: Annotated[Path, typer.Option(help="output directory")],
+    label: Annotated[list[str] | None, typer.Option(help="one per sweep, repeatable")] = None,
+    seed: Annotated[list[int] | None, typer.Option(help="only these seeds, repeatable")] = None,
+    episodes: Annotated[int | None, typer.Option(min=1, help="only the first N episodes")] = None,
+    window: Annotated[int, typer.Option(min=1, help="episodes per success column")] = 150,
+) -> None:
+    """Training success of several sweeps side by side: compare.md, compare.csv, compare.png."""
+    import shlex
+    import sys
+
+    from latr.experiments.compare import compare
+
+    command = "latr " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    try:
+        compare(sweeps, out, label, seed, episodes, window, command)
+    except (FileNotFoundError, ValueError) as err:
+        _fail(str(err))
+    typer.echo((out / "compare.md").read_text())
+    typer.echo(f"wrote {out / 'compare.png'}")
+
+
 @app.command()
 def plot(
     run_dir: Annotated[Path, typer.Argument(help="a run directory or a sweep directory")],

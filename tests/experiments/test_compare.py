@@ -1,0 +1,52 @@
+import pytest
+
+from latr.experiments.compare import compare, load_runs
+from latr.experiments.runner import EPISODE_COLUMNS, episodes_csv
+
+
+def _sweep(root, successes_by_run):
+    """A sweep directory holding runs with the given per-episode successes."""
+    root.mkdir(parents=True)
+    (root / "settings.json").write_text("{}")
+    for (algo, seed), successes in successes_by_run.items():
+        run = root / "runs" / algo / f"seed{seed}"
+        run.mkdir(parents=True)
+        rows = []
+        for i, s in enumerate(successes):
+            row = dict.fromkeys(EPISODE_COLUMNS, "")
+            row.update(episode=i + 1, reward=1.0 if s else -1.0, success=s, requested=int(i == 2))
+            rows.append(row)
+        (run / "episodes.csv").write_text(episodes_csv(rows))
+        (run / "summary.json").write_text("{}")
+    return root
+
+
+def test_windows_seeds_and_truncation_by_hand(tmp_path):
+    a = _sweep(
+        tmp_path / "a",
+        {("dqn", 0): [0, 0, 1, 1, 1, 0], ("dqn", 1): [1, 1, 1, 1, 0, 0], ("dqn", 2): [1] * 6},
+    )
+    b = _sweep(tmp_path / "b", {("latr_ir10.0", 0): [0, 1, 0, 1]})
+    rows = compare([a, b], tmp_path / "out", seeds=[0, 1], episodes=4, window=2)
+    ra, rb = rows
+    assert ra["runs"] == 2
+    assert ra["success_1-2"] == "0.500 +- 0.500"  # seed0: 0, seed1: 1
+    assert ra["success_3-4"] == "1.000 +- 0.000"
+    assert ra["success_all"] == 0.75 and ra["requests"] == 1.0
+    assert rb["success_1-2"] == "0.500 +- 0.000" and rb["sweep"] == "b"
+    text = (tmp_path / "out" / "compare.md").read_text()
+    assert "| a | dqn | 2 | 0.500 +- 0.500 | 1.000 +- 0.000 |" in text
+    assert (tmp_path / "out" / "compare.png").is_file()
+
+
+def test_bad_input(tmp_path):
+    a = _sweep(tmp_path / "a", {("dqn", 0): [0, 1]})
+    with pytest.raises(FileNotFoundError, match="not a sweep"):
+        load_runs(tmp_path)
+    with pytest.raises(ValueError, match="fewer than 5"):
+        load_runs(a, episodes=5)
+    with pytest.raises(ValueError, match="labels must differ"):
+        compare([a, a], tmp_path / "o")
+    with pytest.raises(ValueError, match="no finished runs"):
+        compare([a], tmp_path / "o", seeds=[7])
+    assert not (tmp_path / "o").exists()
