@@ -79,6 +79,14 @@ def make_teacher(spec: str, env_id: str, seed: int) -> Teacher | None:
     return None
 
 
+def _command_line() -> str:
+    """This invocation as a shell command, for the provenance line of a written table."""
+    import shlex
+    import sys
+
+    return "latr " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
 @app.command()
 def train(
     out: Annotated[Path, typer.Option(help="run directory (created)")],
@@ -214,7 +222,8 @@ def reproduce_trigger(
     from latr.experiments.trigger_study import TriggerStudySettings, run_study
 
     try:
-        run_study(out, sweep, TriggerStudySettings(episodes=episodes, sequences=sequences))
+        settings = TriggerStudySettings(episodes=episodes, sequences=sequences)
+        run_study(out, sweep, settings, _command_line())
     except (FileNotFoundError, ValueError) as err:
         _fail(str(err))
     typer.echo((out / "trigger.md").read_text())
@@ -231,14 +240,10 @@ def compare_sweeps(
     window: Annotated[int, typer.Option(min=1, help="episodes per success column")] = 150,
 ) -> None:
     """Training success of several sweeps side by side: compare.md, compare.csv, compare.png."""
-    import shlex
-    import sys
-
     from latr.experiments.compare import compare
 
-    command = "latr " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     try:
-        compare(sweeps, out, label, seed, episodes, window, command)
+        compare(sweeps, out, label, seed, episodes, window, _command_line())
     except (FileNotFoundError, ValueError) as err:
         _fail(str(err))
     typer.echo((out / "compare.md").read_text())

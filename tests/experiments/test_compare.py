@@ -50,3 +50,18 @@ def test_bad_input(tmp_path):
     with pytest.raises(ValueError, match="no finished runs"):
         compare([a], tmp_path / "o", seeds=[7])
     assert not (tmp_path / "o").exists()
+
+
+def test_evaluation_markdown_means_per_algorithm():
+    from latr.experiments.evaluate import evaluation_markdown
+
+    rows = [
+        {"run": "runs/dqn/seed0", "success_eps0": 1.0, "success_eps0.2": 0.5},
+        {"run": "runs/dqn/seed1", "success_eps0": 0.5, "success_eps0.2": 0.0},
+        {"run": "runs/latr_ir1.0/seed0", "success_eps0": 0.9, "success_eps0.2": 0.95},
+    ]
+    text = evaluation_markdown(rows, 50)
+    assert "| dqn | 2 | 0.750 (1) | 0.250 (0) |" in text
+    assert "| latr_ir1.0 | 1 | 0.900 (1) | 0.950 (1) |" in text
+    single = evaluation_markdown([{"run": "agent", "success_eps0": 1.0}], 5)
+    assert "Mean per algorithm" not in single

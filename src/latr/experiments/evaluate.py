@@ -83,8 +83,14 @@ def evaluate(
             rng = np.random.default_rng(seed)
             row[f"success_eps{eps:g}"] = success_rate(model, env_id, n_episodes, eps, rng)
         rows.append(row)
-    header = list(rows[0])
     write_rows_csv(path / "evaluation.csv", rows)
+    write_text_atomic(path / "evaluation.md", evaluation_markdown(rows, n_episodes))
+    return rows
+
+
+def evaluation_markdown(rows: list[dict[str, Any]], n_episodes: int) -> str:
+    """Per-run table and, for a sweep, the mean per algorithm (``runs/<algo>/seed<N>``)."""
+    header = list(rows[0])
     lines = [
         f"# Success of the trained agents on {n_episodes} fresh episodes",
         "",
@@ -92,5 +98,24 @@ def evaluate(
         "|" + "---|" * len(header),
         *("| " + " | ".join(str(r[h]) for h in header) + " |" for r in rows),
     ]
-    write_text_atomic(path / "evaluation.md", "\n".join(lines) + "\n")
-    return rows
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        parts = str(r["run"]).split("/")
+        if len(parts) == 3 and parts[0] == "runs":
+            groups.setdefault(parts[1], []).append(r)
+    if groups:
+        cols = header[1:]
+        lines += [
+            "",
+            "Mean per algorithm (and how many of its agents succeed in >= 90 % of the episodes):",
+            "",
+            "| algorithm | agents | " + " | ".join(cols) + " |",
+            "|" + "---|" * (len(cols) + 2),
+        ]
+        for algo, rs in groups.items():
+            cells = []
+            for c in cols:
+                vals = [float(r[c]) for r in rs]
+                cells.append(f"{np.mean(vals):.3f} ({sum(v >= 0.9 for v in vals)})")
+            lines.append(f"| {algo} | {len(rs)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

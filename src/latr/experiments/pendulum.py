@@ -382,7 +382,7 @@ def plot_fig3(
     ax2.set(
         xlabel="episode",
         ylabel="teaching requests (cumulative, mean)",
-        title=f"Requests (paper's totals for ir = 0.5 / 1 / 10: {paper})",
+        title=f"Teaching requests\n(paper's totals for ir = 0.5 / 1 / 10: {paper})",
     )
     ax2.title.set_fontsize(9)
     ax2.grid(alpha=0.3)

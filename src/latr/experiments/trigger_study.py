@@ -135,7 +135,10 @@ def measured_rows(sweep: Path, settings: TriggerStudySettings) -> list[dict[str,
 
 
 def run_study(
-    out: str | Path, sweep: str | Path | None = None, settings: TriggerStudySettings | None = None
+    out: str | Path,
+    sweep: str | Path | None = None,
+    settings: TriggerStudySettings | None = None,
+    command: str = "",
 ) -> Path:
     """Write ``trigger.csv``, ``trigger.md`` and ``trigger.png`` into ``out``.
 
@@ -143,6 +146,7 @@ def run_study(
         out: output directory.
         sweep: a pendulum sweep directory whose finished runs are replayed (optional).
         settings: the stationary part.
+        command: the command line, quoted at the top of ``trigger.md``.
     """
     settings = settings or TriggerStudySettings()
     out = Path(out)
@@ -154,7 +158,7 @@ def run_study(
     write_rows_csv(out / "trigger.csv", stationary)
     if measured:
         write_rows_csv(out / "trigger_runs.csv", measured)
-    write_text_atomic(out / "trigger.md", study_markdown(stationary, measured, settings))
+    write_text_atomic(out / "trigger.md", study_markdown(stationary, measured, settings, command))
     plot_study(stationary, measured, settings, out / "trigger.png")
     return out
 
@@ -168,12 +172,14 @@ def study_markdown(
     stationary: list[dict[str, Any]],
     measured: list[dict[str, Any]],
     settings: TriggerStudySettings,
+    command: str = "",
 ) -> str:
     """The study's tables as Markdown."""
     checks = int(settings.trigger(np.inf, "paper", "<=").replay(np.ones(settings.episodes)).sum())
     lines = [
         "# Teaching requests of checkTeaching on +-1 episode rewards",
         "",
+        *([f"`{command}`", ""] if command else []),
         f"Mean requests in {settings.episodes} episodes (k = {settings.window}, "
         f"m = {settings.interval}: {checks} checks) over {settings.sequences} sequences of "
         "i.i.d. episode rewards, +1 with probability p (the success rate), else -1.",
@@ -247,8 +253,12 @@ def plot_study(
                     label=f"ir = {ir}, sweep runs"
                     + (" (logged)" if comparison == "<=" else " (rewards replayed)"),
                 )
-        title = "R_k;0 / R_2k;k <= ir (Algorithm 2)" if comparison == "<=" else "... < ir (strict)"
-        ax.set_title(title)
+        title = (
+            "R_k;0 / R_2k;k <= ir (Algorithm 2); dots: logged requests of the sweep's runs"
+            if comparison == "<="
+            else "R_k;0 / R_2k;k < ir (strict); crosses: the runs' rewards replayed"
+        )
+        ax.set_title(title, fontsize=9)
         ax.set_xlabel("success rate p (episode reward +1 with p, else -1)")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel(f"teaching requests in {settings.episodes} episodes")
