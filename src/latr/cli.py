@@ -238,12 +238,15 @@ def compare_sweeps(
     seed: Annotated[list[int] | None, typer.Option(help="only these seeds, repeatable")] = None,
     episodes: Annotated[int | None, typer.Option(min=1, help="only the first N episodes")] = None,
     window: Annotated[int, typer.Option(min=1, help="episodes per success column")] = 150,
+    algo: Annotated[
+        list[str] | None, typer.Option(help="only these algorithms (dqn, latr_ir10.0, ...)")
+    ] = None,
 ) -> None:
     """Training success of several sweeps side by side: compare.md, compare.csv, compare.png."""
     from latr.experiments.compare import compare
 
     try:
-        compare(sweeps, out, label, seed, episodes, window, _command_line())
+        compare(sweeps, out, label, seed, episodes, window, _command_line(), algo)
     except (FileNotFoundError, ValueError) as err:
         _fail(str(err))
     typer.echo((out / "compare.md").read_text())

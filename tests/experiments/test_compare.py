@@ -49,6 +49,8 @@ def test_bad_input(tmp_path):
         compare([a, a], tmp_path / "o")
     with pytest.raises(ValueError, match="no finished runs"):
         compare([a], tmp_path / "o", seeds=[7])
+    with pytest.raises(ValueError, match="no finished runs"):
+        compare([a], tmp_path / "o", algorithms=["latr_ir1.0"])
     assert not (tmp_path / "o").exists()
 
 

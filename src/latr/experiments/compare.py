@@ -25,13 +25,19 @@ from latr.experiments.runner import read_episodes, save_figure, write_rows_csv, 
 Runs = dict[str, list[dict[str, np.ndarray]]]
 
 
-def load_runs(sweep: Path, seeds: Sequence[int] | None = None, episodes: int | None = None) -> Runs:
+def load_runs(
+    sweep: Path,
+    seeds: Sequence[int] | None = None,
+    episodes: int | None = None,
+    algorithms: Sequence[str] | None = None,
+) -> Runs:
     """Per algorithm, the episode columns of the finished runs of one sweep.
 
     Args:
         sweep: a sweep directory.
         seeds: keep only these seeds (default: all).
         episodes: keep only the first ``episodes`` episodes of each run.
+        algorithms: keep only these algorithms (``dqn``, ``latr_ir10.0``, ...; default: all).
 
     Raises:
         FileNotFoundError: not a sweep directory.
@@ -43,6 +49,8 @@ def load_runs(sweep: Path, seeds: Sequence[int] | None = None, episodes: int | N
     for summary in sorted(sweep.glob("runs/*/seed*/summary.json")):
         run = summary.parent
         if seeds is not None and int(run.name.removeprefix("seed")) not in seeds:
+            continue
+        if algorithms is not None and run.parent.name not in algorithms:
             continue
         ep = read_episodes(run)
         if episodes is not None:
@@ -128,6 +136,7 @@ def compare(
     episodes: int | None = None,
     window: int = 150,
     command: str = "",
+    algorithms: Sequence[str] | None = None,
 ) -> list[dict[str, Any]]:
     """Compare sweeps; write ``compare.md``, ``compare.csv`` and ``compare.png`` into ``out``."""
     if labels and len(labels) != len(sweeps):
@@ -137,10 +146,13 @@ def compare(
     names = list(labels) if labels else [p.name for p in sweeps]
     if len(set(names)) != len(names):
         raise ValueError(f"sweep labels must differ, got {names}; give --label")
-    loaded = {name: load_runs(p, seeds, episodes) for name, p in zip(names, sweeps, strict=True)}
+    loaded = {
+        name: load_runs(p, seeds, episodes, algorithms)
+        for name, p in zip(names, sweeps, strict=True)
+    }
     rows = compare_rows(loaded, window)
     if not rows:
-        raise ValueError("no finished runs in these sweeps (for these seeds)")
+        raise ValueError("no finished runs in these sweeps (for these seeds and algorithms)")
     out.mkdir(parents=True, exist_ok=True)
     write_rows_csv(out / "compare.csv", rows)
     write_text_atomic(out / "compare.md", compare_markdown(rows, command))
