@@ -46,6 +46,10 @@ def test_reproduce_writes_and_resumes(tmp_path, tiny):
     assert np.all(np.isnan(dqn["requested"]))
     rows = {r["algorithm"]: r for r in table1_rows({"dqn": [dqn], "latr_irinf": [latr]}, tiny)}
     assert rows["latr_irinf"]["requests_mean"] == 5.0 and rows["dqn"]["requests_mean"] == 0.0
+    assert rows["dqn"]["paper_requests"] == ""  # the paper's counts are over 750 episodes
+    assert "are not shown" in (out / "table1.md").read_text()
+    full = table1_rows({"dqn": [dqn]}, replace(tiny, episodes=750))
+    assert full[0]["paper_requests"] == 0.0
     assert "| latr_irinf | 1 | 5.0 +- 0.0 |" in (out / "table1.md").read_text()
     # resuming skips finished runs
     stamp = (out / "runs" / "dqn" / "seed0" / "summary.json").stat().st_mtime_ns

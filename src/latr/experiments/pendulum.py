@@ -44,6 +44,8 @@ from latr.learners.sb3 import LATRConfig
 ENV_ID = "latr/SparseCartPole-v0"
 PAPER_REQUESTS = {"dqn": 0.0, "latr_ir0.5": 1.6, "latr_ir1.0": 59.3, "latr_ir10.0": 148.0}
 """Table I of the paper: average number of teaching requests over 10 sets of 750 episodes."""
+PAPER_EPISODES = 750
+"""Episodes per run behind the paper's Table I."""
 
 
 @dataclass(frozen=True)
@@ -301,7 +303,10 @@ def table1_rows(
                 "runs": len(runs),
                 "requests_mean": _r(np.mean(req)) if runs else "",
                 "requests_std": _r(np.std(req)) if runs else "",
-                "paper_requests": PAPER_REQUESTS.get(algo, ""),
+                # the paper's counts are totals over 750 episodes: not comparable otherwise
+                "paper_requests": PAPER_REQUESTS.get(algo, "")
+                if settings.episodes == PAPER_EPISODES
+                else "",
                 "success_rate": _r(np.mean(succ)) if runs else "",
                 "success_last100": _r(np.mean(last)) if runs else "",
             }
@@ -319,7 +324,12 @@ def table1_markdown(rows: list[dict[str, Any]], settings: PendulumSettings) -> s
         "# Table I: average number of teaching requests",
         "",
         f"{settings.seeds} seeds x {settings.episodes} episodes planned per algorithm; "
-        "`runs` is how many have finished.",
+        "`runs` is how many have finished."
+        + (
+            ""
+            if settings.episodes == PAPER_EPISODES
+            else f" The paper's counts are over {PAPER_EPISODES} episodes and are not shown."
+        ),
         "",
         "| algorithm | runs | requests (measured, mean +- sd) | requests (paper) "
         "| success rate (all episodes) | success rate (last 100) |",
@@ -398,7 +408,7 @@ def requests_summary(out: Path, settings: PendulumSettings) -> str:
     return (
         "\n".join(
             f"{r['algorithm']:>12}: runs {r['runs']:>2}, requests {r['requests_mean']} "
-            f"(paper {r['paper_requests']}), success {r['success_rate']}"
+            f"(paper {r['paper_requests'] or 'n/a'}), success {r['success_rate']}"
             for r in rows
         )
         or "no finished runs"
