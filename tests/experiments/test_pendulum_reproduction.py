@@ -9,6 +9,7 @@ from latr.experiments.pendulum import (
     PendulumSettings,
     moving_average,
     reproduce,
+    requests_summary,
     settings_from_dict,
     table1_markdown,
     table1_rows,
@@ -50,6 +51,8 @@ def test_reproduce_writes_and_resumes(tmp_path, tiny):
     assert "are not shown" in (out / "table1.md").read_text()
     full = table1_rows({"dqn": [dqn]}, replace(tiny, episodes=750))
     assert full[0]["paper_requests"] == 0.0
+    assert "dqn: runs  1, requests 0.0 (paper n/a)" in requests_summary(out, tiny)
+    assert "(paper 0.0)" in requests_summary(out, replace(tiny, episodes=750))
     assert "| latr_irinf | 1 | 5.0 +- 0.0 |" in (out / "table1.md").read_text()
     # resuming skips finished runs
     stamp = (out / "runs" / "dqn" / "seed0" / "summary.json").stat().st_mtime_ns

@@ -408,7 +408,8 @@ def requests_summary(out: Path, settings: PendulumSettings) -> str:
     return (
         "\n".join(
             f"{r['algorithm']:>12}: runs {r['runs']:>2}, requests {r['requests_mean']} "
-            f"(paper {r['paper_requests'] or 'n/a'}), success {r['success_rate']}"
+            f"(paper {'n/a' if r['paper_requests'] == '' else r['paper_requests']}), "
+            f"success {r['success_rate']}"
             for r in rows
         )
         or "no finished runs"
