@@ -63,7 +63,7 @@ def sweep(tmp_path_factory):
 
 
 def test_replay_of_a_real_run_matches_its_log(sweep, tmp_path):
-    (row,) = measured_rows(sweep, TriggerStudySettings())
+    (row,) = measured_rows(sweep)
     assert row["ir"] == 1.0 and row["requests_logged"] > 0
     assert row["replay_paper_<="] == row["requests_logged"]
     out = run_study(tmp_path / "t", sweep, TriggerStudySettings(episodes=24, sequences=4))
@@ -86,7 +86,7 @@ def test_a_log_that_disagrees_with_the_rewards_is_refused(sweep, tmp_path):
         w.writeheader()
         w.writerows(rows)
     with pytest.raises(ValueError, match="replaying its trigger"):
-        measured_rows(copy, TriggerStudySettings())
+        measured_rows(copy)
 
 
 def test_not_a_sweep(tmp_path):

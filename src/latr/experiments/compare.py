@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from latr.experiments.pendulum import moving_average
+from latr.experiments.pendulum import plot_reward_band
 from latr.experiments.runner import read_episodes, save_figure, write_rows_csv, write_text_atomic
 
 Runs = dict[str, list[dict[str, np.ndarray]]]
@@ -110,12 +110,8 @@ def plot_compare(sweeps: dict[str, Runs], path: Path, smooth: int = 50) -> None:
     fig, ax = plt.subplots(figsize=(9, 4.5))
     for label, runs in sweeps.items():
         for algo, eps in runs.items():
-            n = min(len(r["reward"]) for r in eps)
-            curves = np.stack([moving_average(r["reward"][:n], smooth) for r in eps])
-            mean, sd = curves.mean(axis=0), curves.std(axis=0)
-            x = np.arange(1, n + 1)
-            (line,) = ax.plot(x, mean, lw=1.8, label=f"{label}: {algo} ({len(eps)} runs)")
-            ax.fill_between(x, mean - sd, mean + sd, color=line.get_color(), alpha=0.12)
+            name = f"{label}: {algo} ({len(eps)} runs)"
+            plot_reward_band(ax, eps, smooth, name, lw=1.8, alpha=0.12)
     ax.set(
         xlabel="episode",
         ylabel=f"reward (moving average over {smooth} episodes)",

@@ -352,6 +352,24 @@ def moving_average(x: np.ndarray, window: int) -> np.ndarray:
     return (c[n] - c[lo]) / (n - lo)
 
 
+def plot_reward_band(
+    ax: Any,
+    runs: Sequence[dict[str, np.ndarray]],
+    smooth: int,
+    label: str,
+    lw: float = 2.0,
+    alpha: float = 0.2,
+) -> Any:
+    """Mean +- 1 sigma over runs of the moving-average episode reward; returns the line."""
+    n = min(len(r["reward"]) for r in runs)
+    curves = np.stack([moving_average(r["reward"][:n], smooth) for r in runs])
+    mean, sd = curves.mean(axis=0), curves.std(axis=0)
+    ep = np.arange(1, n + 1)
+    (line,) = ax.plot(ep, mean, lw=lw, label=label)
+    ax.fill_between(ep, mean - sd, mean + sd, color=line.get_color(), alpha=alpha)
+    return line
+
+
 def plot_fig3(
     sweep: dict[str, list[dict[str, np.ndarray]]],
     settings: PendulumSettings,
@@ -371,12 +389,9 @@ def plot_fig3(
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [2, 1]})
     for algo, runs in sweep.items():
         n = min(len(r["reward"]) for r in runs)
-        curves = np.stack([moving_average(r["reward"][:n], smooth) for r in runs])
-        mean, sd = curves.mean(axis=0), curves.std(axis=0)
-        ep = np.arange(1, n + 1)
         label = "DQN" if algo == "dqn" else f"LATR (ir={algo.removeprefix('latr_ir')})"
-        (line,) = ax.plot(ep, mean, lw=2, label=f"{label}, {len(runs)} runs")
-        ax.fill_between(ep, mean - sd, mean + sd, color=line.get_color(), alpha=0.2)
+        line = plot_reward_band(ax, runs, smooth, f"{label}, {len(runs)} runs", lw=2, alpha=0.2)
+        ep = np.arange(1, n + 1)
         if algo != "dqn":
             req = np.stack([np.nancumsum(r["requested"][:n]) for r in runs]).mean(axis=0)
             ax2.plot(ep, req, color=line.get_color(), lw=2, label=label)

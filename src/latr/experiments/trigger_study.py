@@ -21,7 +21,7 @@ differ exactly at ties, frequent with +-1 rewards. Output::
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +29,7 @@ import numpy as np
 
 from latr.core.trigger import RULES, Rule, TeachingTrigger
 from latr.experiments.runner import read_episodes, save_figure, write_rows_csv, write_text_atomic
+from latr.learners.sb3 import LATRConfig
 
 PAPER_REQUESTS_BY_IR = {0.5: 1.6, 1.0: 59.3, 10.0: 148.0}
 """Table I of the paper (LATR rows), keyed by ir."""
@@ -93,7 +94,7 @@ def stationary_rows(settings: TriggerStudySettings) -> list[dict[str, Any]]:
     return rows
 
 
-def measured_rows(sweep: Path, settings: TriggerStudySettings) -> list[dict[str, Any]]:
+def measured_rows(sweep: Path) -> list[dict[str, Any]]:
     """Each finished LATR run of a sweep: logged requests and the replay under every rule.
 
     Raises:
@@ -101,34 +102,26 @@ def measured_rows(sweep: Path, settings: TriggerStudySettings) -> list[dict[str,
     """
     rows = []
     for summary_file in sorted(sweep.glob("runs/*/seed*/summary.json")):
-        summary = json.loads(summary_file.read_text())
-        latr = summary.get("latr")
+        latr = json.loads(summary_file.read_text()).get("latr")
         if not latr:
             continue  # plain DQN: never asks
+        own = LATRConfig.from_dict(latr).trigger()
         ep = read_episodes(summary_file.parent)
-        ir = float(latr["improve_threshold"])
         row: dict[str, Any] = {
             "run": str(summary_file.parent.relative_to(sweep)),
-            "ir": ir,
+            "ir": own.improve_threshold,
             "success_rate": round(float(np.mean(ep["success"])), 4),
             "requests_logged": int(np.nansum(ep["requested"])),
         }
-        own = TeachingTrigger(
-            int(latr["window"]),
-            ir,
-            int(latr["interval"]),
-            latr["rule"],
-            bool(latr.get("strict", False)),
-        )
-        if int(own.replay(ep["reward"]).sum()) != row["requests_logged"]:
+        replayed = int(own.replay(ep["reward"]).sum())
+        if replayed != row["requests_logged"]:
             raise ValueError(
-                f"{summary_file.parent}: replaying its trigger gives "
-                f"{int(own.replay(ep['reward']).sum())} requests, the log has "
-                f"{row['requests_logged']}"
+                f"{summary_file.parent}: replaying its trigger gives {replayed} requests, "
+                f"the log has {row['requests_logged']}"
             )
         for rule in RULES:
-            for comparison in COMPARISONS:
-                trig = TeachingTrigger(own.window, ir, own.interval, rule, COMPARISONS[comparison])
+            for comparison, strict in COMPARISONS.items():
+                trig = replace(own, rule=rule, strict=strict)
                 row[f"replay_{rule}_{comparison}"] = int(trig.replay(ep["reward"]).sum())
         rows.append(row)
     return rows
@@ -153,7 +146,7 @@ def run_study(
     if sweep is not None and not (Path(sweep) / "settings.json").is_file():
         raise FileNotFoundError(f"{sweep} is not a sweep directory (no settings.json)")
     stationary = stationary_rows(settings)
-    measured = measured_rows(Path(sweep), settings) if sweep is not None else []
+    measured = measured_rows(Path(sweep)) if sweep is not None else []
     out.mkdir(parents=True, exist_ok=True)
     write_rows_csv(out / "trigger.csv", stationary)
     if measured:
