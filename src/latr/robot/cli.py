@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import typer
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 app = typer.Typer(help="The simulated humanoid: pictures, traces, benchmarks, motor heat.")
 
@@ -174,6 +179,18 @@ def bench_cmd(
     frames: int = typer.Option(200, help="Learning frames to time."),
     timestep: float = typer.Option(0.002, help="Physics/controller tick [s]."),
     frame_ticks: int = typer.Option(10, help="Ticks per learning frame."),
+    tool: str = typer.Option(
+        "none",
+        help="none: controller + physics only; hacksaw: the hacksaw's learning frame split "
+        "into physics + controller, cutting, sound, judge and the learner's update",
+    ),
+    reward: str = typer.Option(
+        "oracle", help="With --tool hacksaw: the judge timed, oracle or classifier."
+    ),
+    classifier: str | None = typer.Option(
+        None, help="With --tool hacksaw --reward classifier: weights (default the package's)."
+    ),
+    threads: int = typer.Option(1, min=1, help="With --tool hacksaw: PyTorch threads."),
 ) -> None:
     """Wall time of one learning frame and the real-time factor of the simulated robot."""
     from rich.console import Console
@@ -183,6 +200,11 @@ def bench_cmd(
     from latr.robot import bench
 
     console = Console()
+    if tool not in ("none", "hacksaw"):
+        raise typer.BadParameter(f"--tool must be none or hacksaw, got {tool!r}")
+    if tool == "hacksaw":
+        _bench_hacksaw(console, frames, reward, classifier, threads)
+        return
     with Progress(console=console, transient=True) as bar:
         task = bar.add_task("timing frames", total=frames)
         res = bench.benchmark(
@@ -202,4 +224,39 @@ def bench_cmd(
     )
     for name, value in rows:
         table.add_row(name, value)
+    console.print(table)
+
+
+def _bench_hacksaw(
+    console: Console, frames: int, reward: str, classifier: str | None, threads: int
+) -> None:
+    from rich.progress import Progress
+    from rich.table import Table
+
+    from latr.envs.tools.hacksaw import HacksawError
+    from latr.experiments.hacksaw_bench import bench_hacksaw, bench_rows
+
+    if reward not in ("oracle", "classifier"):
+        raise typer.BadParameter(f"--reward must be oracle or classifier, got {reward!r}")
+    with Progress(console=console, transient=True) as bar:
+        task = bar.add_task("timing hacksaw frames", total=None)
+        try:
+            res = bench_hacksaw(
+                frames,
+                reward,
+                classifier,
+                threads=threads,
+                progress=lambda k, n: bar.update(task, completed=k, total=n),
+            )
+        except HacksawError as err:
+            raise typer.BadParameter(str(err)) from err
+    table = Table(
+        title=f"latr robot bench --tool hacksaw (reward {reward}, {res.frames} frames, "
+        f"{res.threads} PyTorch thread{'s' if res.threads > 1 else ''})"
+    )
+    table.add_column("part of a learning frame")
+    table.add_column("ms per frame", justify="right")
+    table.add_column("", justify="left")
+    for name, ms, remark in bench_rows(res):
+        table.add_row(name, f"{ms:.2f}", remark)
     console.print(table)

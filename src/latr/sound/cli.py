@@ -166,6 +166,14 @@ def train_cmd(
             min=0.01, max=0.99, help="share of expert-like frames that makes an expert stroke"
         ),
     ] = 0.5,
+    window_labels: Annotated[
+        str,
+        typer.Option(
+            help="a window's label: clean (its stroke's, windows the cutting model contradicts "
+            "left out), stroke (its stroke's) or frame (the cutting model's verdict); clean "
+            "and frame need strokes recorded in the environment; auto: clean where they are"
+        ),
+    ] = "auto",
     threads: Annotated[int, typer.Option(min=1, help="PyTorch threads while training")] = 1,
     causal: Annotated[
         bool,
@@ -182,8 +190,9 @@ def train_cmd(
     """Train the saw's reward classifier (NIN, paper IV-B) on recorded strokes.
 
     The strokes are split 80/20 by stroke (stratified by kind); the network learns each
-    frame's spectrogram window with its stroke's label, 20 epochs with augmentation; the report
-    gives the validation accuracy per window and per stroke beside the paper's 90.7 %.
+    frame's spectrogram window with its stroke's label (--window-labels), 20 epochs with
+    augmentation; the report gives the validation accuracy per window and per stroke beside
+    the paper's 90.7 %.
     --from-demo N trains on scripted demo strokes instead (to try the pipeline; never
     installed).
     """
@@ -233,6 +242,7 @@ def train_cmd(
             batch_size=batch_size,
             learning_rate=learning_rate,
             stroke_threshold=stroke_threshold,
+            window_labels=window_labels,
             network=network,
             frames=frames,
             threads=threads,
@@ -271,8 +281,9 @@ def train_cmd(
         typer.echo(
             f"epoch {s.epoch:3d}  loss {s.train_loss:.4f}  train {s.train_accuracy:.3f}  "
             f"val loss {s.val_loss:.4f}  val/window {s.val_window_accuracy:.3f}  "
+            f"val/frame {s.val_frame_accuracy:.3f}  "
             f"val/stroke {s.val_stroke_accuracy:.3f}  AUC {s.val_stroke_auc:.3f}  "
-            f"{s.seconds:.1f} s"
+            f"r {s.val_reward_corr:.3f}  {s.seconds:.1f} s"
         )
 
     try:

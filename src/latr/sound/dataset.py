@@ -27,7 +27,15 @@ key              dtype      shape     meaning
 ``sample_rate``  int64      ``[]``    must be :data:`~latr.sound.audio.SAMPLE_RATE`
 ``source``       str        ``[]``    where the strokes come from (``demo``, ...)
 ``starts``       int64      ``[S]``   pre-roll samples of each stroke (optional, 0)
+``frame_labels`` int8       ``[K]``   every stroke's per-frame labels, one after the
+                                      other (optional, with ``frame_counts``)
+``frame_counts`` int64      ``[S]``   per-frame labels of each stroke (sum ``K``)
 ===============  =========  ========  ==============================================
+
+Per-frame labels, where the recorder knows them, say whether each frame of a stroke cut well
+by the cutting model's own verdict (the environment's oracle): an expert stroke also has frames
+that do not (its reversals), and a poor stroke frames that do. The training can use them to
+leave such contradicted windows out (:class:`latr.sound.training.TrainConfig.window_labels`).
 """
 
 from __future__ import annotations
@@ -64,6 +72,8 @@ class StrokeDataset:
         source: where the strokes come from (``demo`` for :func:`demo_dataset`).
         starts: ``int64 [S]``, the sample of each recording where its frame 0 starts (the
             pre-roll before it); zeros if None.
+        frame_labels: per stroke, whether each of its frames cut well (``bool [T_i]``, frame
+            ``j`` is the ``j``-th whole frame after the start), or None where not known.
     """
 
     audio: tuple[np.ndarray, ...]
@@ -71,6 +81,7 @@ class StrokeDataset:
     kinds: tuple[str, ...]
     source: str = ""
     starts: np.ndarray | None = None
+    frame_labels: tuple[np.ndarray, ...] | None = None
 
     def __post_init__(self) -> None:
         audio = tuple(
@@ -109,6 +120,24 @@ class StrokeDataset:
             raise SoundError(
                 f"stroke {i} starts at sample {int(starts[i])}, outside its {sizes[i]} samples"
             )
+        frame_labels = None
+        if self.frame_labels is not None:
+            frame_labels = tuple(np.asarray(f) for f in self.frame_labels)
+            if len(frame_labels) != len(audio):
+                raise SoundError(
+                    f"a stroke data set needs per-frame labels for every stroke or none: "
+                    f"{len(audio)} strokes, {len(frame_labels)} label arrays"
+                )
+            for i, f in enumerate(frame_labels):
+                if f.ndim != 1 or (f.size and not np.isin(f, (0, 1)).all()):
+                    raise SoundError(
+                        f"stroke {i}: per-frame labels must be 0/1 [frames], got {f.dtype} "
+                        f"{f.shape}"
+                    )
+            frame_labels = tuple(f.astype(bool) for f in frame_labels)
+            for f in frame_labels:
+                f.setflags(write=False)
+        object.__setattr__(self, "frame_labels", frame_labels)
         object.__setattr__(self, "audio", audio)
         object.__setattr__(self, "labels", labels.astype(np.int64))
         object.__setattr__(self, "kinds", kinds)
@@ -143,6 +172,7 @@ class StrokeDataset:
             tuple(self.kinds[i] for i in idx),
             self.source,
             self.start_samples[idx],
+            None if self.frame_labels is None else tuple(self.frame_labels[i] for i in idx),
         )
 
     def sha256(self) -> str:
@@ -159,6 +189,10 @@ class StrokeDataset:
             h.update(np.int64(len(name)).tobytes() + name)
             h.update(np.int64(label).tobytes() + np.int64(start).tobytes())
             h.update(np.int64(a.size).tobytes() + a.astype("<f4").tobytes())
+        if self.frame_labels is not None:  # data sets without them hash as before
+            h.update(b"frame-labels")
+            for f in self.frame_labels:
+                h.update(np.int64(f.size).tobytes() + f.astype(np.uint8).tobytes())
         return h.hexdigest()
 
     def save(self, path: str | os.PathLike[str]) -> Path:
@@ -166,8 +200,17 @@ class StrokeDataset:
         from latr.core.atomic import write_bytes_atomic
 
         buf = io.BytesIO()
+        extra = {}
+        if self.frame_labels is not None:
+            extra["frame_labels"] = (
+                np.concatenate(self.frame_labels).astype(np.int8)
+                if self.frame_labels
+                else np.zeros(0, np.int8)
+            )
+            extra["frame_counts"] = np.array([f.size for f in self.frame_labels], dtype=np.int64)
         np.savez_compressed(
             buf,
+            **extra,
             audio=np.concatenate(self.audio) if self.audio else np.zeros(0, np.float32),
             lengths=np.array([a.size for a in self.audio], dtype=np.int64),
             labels=self.labels.astype(np.int64),
@@ -244,7 +287,28 @@ class StrokeDataset:
         starts = z.get("starts", np.zeros(lengths.size, np.int64))
         bounds = np.concatenate([[0], np.cumsum(lengths)])
         pieces = tuple(audio[bounds[i] : bounds[i + 1]] for i in range(lengths.size))
-        return cls(pieces, z["labels"], tuple(str(k) for k in kinds), str(source), starts)
+        frame_labels = None
+        if ("frame_labels" in z) != ("frame_counts" in z):
+            raise SoundError("frame_labels and frame_counts come together (one is missing)")
+        if "frame_labels" in z:
+            flat, counts = z["frame_labels"], z["frame_counts"]
+            if (
+                flat.ndim != 1
+                or flat.dtype.kind not in "iub"
+                or counts.shape != lengths.shape
+                or counts.dtype.kind not in "iu"
+                or (counts < 0).any()
+                or int(counts.sum()) != flat.size
+            ):
+                raise SoundError(
+                    f"frame_labels {flat.dtype} {flat.shape} and frame_counts {counts.dtype} "
+                    f"{counts.shape} do not match {lengths.size} strokes"
+                )
+            edges = np.concatenate([[0], np.cumsum(counts)])
+            frame_labels = tuple(flat[edges[i] : edges[i + 1]] for i in range(counts.size))
+        return cls(
+            pieces, z["labels"], tuple(str(k) for k in kinds), str(source), starts, frame_labels
+        )
 
 
 def split_by_stroke(

@@ -10,12 +10,21 @@ of the validation samples identified correctly. :func:`train_classifier` does th
   overlap and share the stroke's blade, board and room, so a split by window would measure
   memory, not generalisation).
 - **Examples are frames**: the network judges one frame's window (the reward counts frames),
-  so each stroke gives its 80 windows, each labelled with its stroke's label. The paper labels
-  whole samples; a poor stroke has frames that sound fine (an uneven stroke cuts well in
-  places; every stroke is slow and quiet at its reversal), so the window labels are noisy and
-  the accuracy per window is bounded below 100 %. Both accuracies are reported: per window,
-  and per stroke (a stroke is judged expert when at least ``stroke_threshold`` of its frames
-  are), which is the paper's measure (per sample).
+  so each stroke gives its 80 windows. The paper labels whole samples (the expert sawing well
+  or poorly on purpose); here a poor stroke has frames that cut and sound fine (an uneven
+  stroke cuts well in places) and an expert stroke frames that do not (the blade at rest at
+  its reversals, a stick at its start), so a window labelled with its stroke's label is often
+  wrong. :attr:`TrainConfig.window_labels` says what a window's label is: ``"stroke"`` (its
+  stroke's label, the paper's sample labels taken literally), ``"clean"`` (its stroke's
+  label, but windows whose frame the recorder's per-frame label contradicts are left out of
+  training, so the positives are the expert's frames that cut well and the negatives the
+  poor strokes' frames that did not; the default where the data set has per-frame labels)
+  or ``"frame"`` (the per-frame label itself). The accuracies reported: per window against
+  its mode's label; per window against the per-frame label (where the data set has them: the
+  verdict the reward should reproduce); per stroke (a stroke is judged expert when at least
+  ``stroke_threshold`` of its frames are; the paper's measure, per sample); and the
+  correlation over validation strokes between the frames judged expert-like (the reward) and
+  the frames that cut well.
 - **Augmentation** (:class:`AugmentConfig`), drawn anew every epoch: per stroke, on the audio
   before its spectrogram, a time shift against the frame grid (up to half a frame), a gain (a
   microphone nearer or farther) and, for some strokes, added white noise (another room); per
@@ -93,6 +102,10 @@ class AugmentConfig:
         return cls(0.0, 0.0, 0.0, (-80.0, -80.0), 0, 0, 0.0)
 
 
+WINDOW_LABELS = ("auto", "stroke", "clean", "frame")
+"""Values of :attr:`TrainConfig.window_labels`."""
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """Training of :func:`train_classifier` (paper IV-B where it says, else chosen)."""
@@ -112,6 +125,10 @@ class TrainConfig:
     stroke_threshold: float = 0.5
     """Share of a stroke's frames judged expert-like from which the stroke is (per-stroke
     accuracy only; the reward counts frames)."""
+    window_labels: str = "auto"
+    """What a training window's label is (module docstring): ``"stroke"``, ``"clean"`` or
+    ``"frame"``; the last two need a data set with per-frame labels. ``"auto"``: ``"clean"``
+    where the data set has per-frame labels, else ``"stroke"``."""
     network: NINConfig = field(default_factory=NINConfig)
     """The network's size."""
     frames: FrameSpec = field(default_factory=FrameSpec)
@@ -129,6 +146,11 @@ class TrainConfig:
                 raise SoundError(f"TrainConfig.{name} must be an int >= 1, got {v!r}")
         if not self.learning_rate > 0 or not self.weight_decay >= 0:
             raise SoundError("TrainConfig.learning_rate must be > 0 and weight_decay >= 0")
+        if self.window_labels not in WINDOW_LABELS:
+            raise SoundError(
+                f"TrainConfig.window_labels must be one of {', '.join(WINDOW_LABELS)}, got "
+                f"{self.window_labels!r}"
+            )
         for name in ("threshold", "stroke_threshold"):
             if not 0.0 < getattr(self, name) < 1.0:
                 raise SoundError(f"TrainConfig.{name} must lie in (0, 1)")
@@ -147,13 +169,18 @@ class EpochStats(NamedTuple):
         epoch: 1-based.
         train_loss: mean cross-entropy over the epoch's (augmented, dropped-out) batches.
         train_accuracy: share of those windows classified right during the epoch.
-        val_loss: cross-entropy on the validation windows (no augmentation, eval mode).
-        val_window_accuracy: share of validation windows judged right.
+        val_loss: cross-entropy on the validation windows that have a label in the mode (no
+            augmentation, eval mode).
+        val_window_accuracy: share of those windows judged right.
         val_stroke_accuracy: share of validation strokes judged right.
         val_stroke_auc: area under the ROC curve of the validation strokes ranked by their
             share of expert-like frames (no threshold: the chance that an expert stroke has
             more expert-like frames than a poor one).
         seconds: wall time of the epoch (augmentation, training, validation) [s].
+        val_frame_accuracy: share of all validation windows judged as their per-frame label
+            says (NaN without per-frame labels).
+        val_reward_corr: Pearson correlation over validation strokes between the frames judged
+            expert-like and the frames labelled good (NaN without per-frame labels).
     """
 
     epoch: int
@@ -164,6 +191,8 @@ class EpochStats(NamedTuple):
     val_stroke_accuracy: float
     val_stroke_auc: float
     seconds: float
+    val_frame_accuracy: float = float("nan")
+    val_reward_corr: float = float("nan")
 
 
 class TrainResult(NamedTuple):
@@ -179,6 +208,10 @@ class TrainResult(NamedTuple):
         val_stroke_auc: after the last epoch (:attr:`EpochStats.val_stroke_auc`).
         val_stroke_share: per validation stroke, the share of its frames judged expert-like.
         seconds: the whole training [s].
+        val_frame_accuracy: after the last epoch (:attr:`EpochStats.val_frame_accuracy`).
+        val_reward_corr: after the last epoch (:attr:`EpochStats.val_reward_corr`).
+        val_stroke_good: per validation stroke, the share of its frames labelled good (NaN
+            without per-frame labels).
     """
 
     judge: SawJudge
@@ -190,6 +223,9 @@ class TrainResult(NamedTuple):
     val_stroke_auc: float
     val_stroke_share: np.ndarray
     seconds: float
+    val_frame_accuracy: float = float("nan")
+    val_reward_corr: float = float("nan")
+    val_stroke_good: np.ndarray | None = None
 
 
 def _n_frames(dataset: StrokeDataset, frames: FrameSpec) -> np.ndarray:
@@ -250,9 +286,14 @@ def _windows(
     frames: FrameSpec,
     aug: AugmentConfig | None = None,
     rng: np.random.Generator | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Windows ``[M, F, W]``, their labels ``[M]`` and strokes ``[M]`` of the strokes at index."""
-    xs, ys, ss = [], [], []
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Windows ``[M, F, W]`` of the strokes at index, and per window ``[M]`` three labels.
+
+    Returns:
+        ``(windows, stroke_label, stroke, frame_label)``; the frame's label is the stroke's
+        where the data set has no per-frame labels.
+    """
+    xs, ys, ss, fs = [], [], [], []
     for i in index.tolist():
         audio = dataset.audio[i]
         if aug is not None and rng is not None:
@@ -261,7 +302,56 @@ def _windows(
         xs.append(w)
         ys.append(np.full(w.shape[0], dataset.labels[i], dtype=np.int64))
         ss.append(np.full(w.shape[0], i, dtype=np.int64))
-    return np.concatenate(xs), np.concatenate(ys), np.concatenate(ss)
+        if dataset.frame_labels is None:
+            fs.append(ys[-1])
+        else:
+            fs.append(dataset.frame_labels[i][: w.shape[0]].astype(np.int64))
+    return np.concatenate(xs), np.concatenate(ys), np.concatenate(ss), np.concatenate(fs)
+
+
+def window_targets(
+    stroke_label: np.ndarray, frame_label: np.ndarray, mode: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each window's training label and whether it is used, in a :data:`WINDOW_LABELS` mode.
+
+    Args:
+        stroke_label: per window, its stroke's label ``[M]``.
+        frame_label: per window, its frame's label ``[M]``.
+        mode: ``"stroke"`` (the stroke's label, all windows), ``"clean"`` (the stroke's label,
+            windows whose frame label disagrees left out) or ``"frame"`` (the frame's label).
+
+    Returns:
+        ``(label int64 [M], used bool [M])``.
+    """
+    if mode == "stroke":
+        return stroke_label, np.ones(stroke_label.shape, dtype=bool)
+    if mode == "clean":
+        return stroke_label, stroke_label == frame_label
+    if mode == "frame":
+        return frame_label, np.ones(frame_label.shape, dtype=bool)
+    raise SoundError(f"window labels must be one of {', '.join(WINDOW_LABELS)}, got {mode!r}")
+
+
+def _check_frame_labels(dataset: StrokeDataset, n_frames: np.ndarray, mode: str) -> None:
+    if mode == "stroke":
+        return
+    if dataset.frame_labels is None:
+        raise SoundError(
+            f"window_labels={mode!r} needs per-frame labels, which this data set "
+            f"(source {dataset.source or 'unnamed'!r}) lacks; record it in the environment "
+            "(latr sound train --from-env N) or train with window_labels='stroke'"
+        )
+    for i, f in enumerate(dataset.frame_labels):
+        if f.size < n_frames[i]:
+            raise SoundError(
+                f"stroke {i} has {int(n_frames[i])} frames but {f.size} per-frame labels"
+            )
+
+
+def _pearson(a: np.ndarray, b: np.ndarray) -> float:
+    if a.size < 2 or np.std(a) == 0 or np.std(b) == 0:
+        return float("nan")
+    return float(np.corrcoef(a, b)[0, 1])
 
 
 def stroke_accuracy(
@@ -343,14 +433,24 @@ def _train(
     rng = np.random.default_rng(seed)
     gen = torch.Generator().manual_seed(int(rng.integers(0, 2**63 - 1)))
     n_frames = _n_frames(dataset, cfg.frames)
+    has_frames = dataset.frame_labels is not None
+    mode = cfg.window_labels
+    if mode == "auto":
+        mode = "clean" if has_frames else "stroke"
+    _check_frame_labels(dataset, n_frames, mode)
     train_idx, val_idx = split_by_stroke(dataset, cfg.val_fraction, rng)
 
-    clean, _, _ = _windows(dataset, train_idx, n_frames, cfg.frames)
+    clean, _, _, _ = _windows(dataset, train_idx, n_frames, cfg.frames)
     mean = clean.mean(axis=(0, 2), dtype=np.float64)
     std = np.maximum(clean.std(axis=(0, 2), dtype=np.float64), 0.1)  # a band stuck at the floor
     del clean
-    xv, yv, sv = _windows(dataset, val_idx, n_frames, cfg.frames)
-    xv_t, yv_t = torch.from_numpy(xv), torch.from_numpy(yv)
+    xv, yv, sv, fv = _windows(dataset, val_idx, n_frames, cfg.frames)
+    tv, uv = window_targets(yv, fv, mode)
+    xv_t, tv_t, uv_t = torch.from_numpy(xv), torch.from_numpy(tv), torch.from_numpy(uv)
+    good_share = np.full(val_idx.size, np.nan)
+    if has_frames:
+        _, inv_v = np.unique(sv, return_inverse=True)
+        good_share = np.bincount(inv_v, weights=fv.astype(float)) / np.bincount(inv_v)
 
     model = NIN(cfg.network, generator=gen)
     model.set_normalisation(mean, std)
@@ -361,8 +461,10 @@ def _train(
     share = np.zeros(0)
     for epoch in range(1, cfg.epochs + 1):
         t0 = time.perf_counter()
-        x, y, _ = _windows(dataset, train_idx, n_frames, cfg.frames, cfg.augment, rng)
-        x_t, y_t = torch.from_numpy(x), torch.from_numpy(y)
+        x, ys, _, fs = _windows(dataset, train_idx, n_frames, cfg.frames, cfg.augment, rng)
+        y, used = window_targets(ys, fs, mode)
+        x_t, y_t = torch.from_numpy(x[used]), torch.from_numpy(y[used])
+        del x
         order = torch.randperm(x_t.shape[0], generator=gen)
         model.train()
         loss_sum, right = 0.0, 0
@@ -379,12 +481,14 @@ def _train(
         model.eval()
         with torch.inference_mode():
             logits_v = torch.cat([model(xv_t[i : i + 4096]) for i in range(0, len(xv_t), 4096)])
-            val_loss = float(F.cross_entropy(logits_v, yv_t))
+            val_loss = float(F.cross_entropy(logits_v[uv_t], tv_t[uv_t]))
             p = torch.softmax(logits_v, dim=1)[:, 1].numpy()
         expert = p >= cfg.threshold
-        acc_w = float(np.mean(expert.astype(np.int64) == yv))
+        acc_w = float(np.mean(expert[uv].astype(np.int64) == tv[uv]))
+        acc_f = float(np.mean(expert.astype(np.int64) == fv)) if has_frames else float("nan")
         acc_s, share, ids = stroke_accuracy(expert, yv, sv, cfg.stroke_threshold)
         auc = ranking_auc(share, dataset.labels[ids])
+        corr = _pearson(share, good_share) if has_frames else float("nan")
         stats = EpochStats(
             epoch,
             loss_sum / order.numel(),
@@ -394,6 +498,8 @@ def _train(
             acc_s,
             auc,
             time.perf_counter() - t0,
+            acc_f,
+            corr,
         )
         history.append(stats)
         if progress is not None:
@@ -405,15 +511,18 @@ def _train(
         "training": {
             "seed": seed,
             "config": _jsonable(asdict(cfg)),
+            "window_labels": mode,
             "train_strokes": train_idx.tolist(),
             "val_strokes": val_idx.tolist(),
             "val_window_accuracy": last.val_window_accuracy,
             "val_stroke_accuracy": last.val_stroke_accuracy,
             "val_stroke_auc": last.val_stroke_auc,
+            "val_frame_accuracy": last.val_frame_accuracy,
+            "val_reward_corr": last.val_reward_corr,
             "paper_val_accuracy": PAPER_ACCURACY,
             "seconds": seconds,
             "torch": torch.__version__,
-            "history": [s._asdict() for s in history],
+            "history": [_jsonable(s._asdict()) for s in history],
         },
         "dataset": {
             "sha256": dataset.sha256(),
@@ -432,6 +541,9 @@ def _train(
         last.val_stroke_auc,
         share,
         seconds,
+        last.val_frame_accuracy,
+        last.val_reward_corr,
+        good_share if has_frames else None,
     )
 
 
@@ -440,6 +552,8 @@ def _jsonable(obj: Any) -> Any:
         return {str(k): _jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
         return [_jsonable(v) for v in obj]
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None  # strict JSON has no NaN
     return obj
 
 
@@ -462,6 +576,11 @@ def write_training_png(history: list[EpochStats], path: str | os.PathLike[str]) 
     ax2.plot(ep, [s.val_window_accuracy for s in history], "s-", label="validation windows")
     ax2.plot(ep, [s.val_stroke_accuracy for s in history], "^-", label="validation strokes")
     ax2.plot(ep, [s.val_stroke_auc for s in history], "v:", label="validation stroke AUC")
+    if np.isfinite(history[-1].val_frame_accuracy):
+        ax2.plot(
+            ep, [s.val_frame_accuracy for s in history], "d-", label="validation windows (frame)"
+        )
+        ax2.plot(ep, [s.val_reward_corr for s in history], "x--", label="validation reward corr.")
     ax2.axhline(PAPER_ACCURACY, color="k", ls="--", lw=1, label="paper IV-B (per sample)")
     ax2.set(xlabel="epoch", ylabel="accuracy", title="accuracy", ylim=(0.0, 1.02))
     for ax in (ax1, ax2):
@@ -510,8 +629,8 @@ def training_report(
         f"- examples: every frame's window ({j.frames.frame_dt * 1e3:g} ms frame, "
         f"{(j.frames.frame_dt + 2 * j.frames.context) * 1e3:g} ms of audio "
         + ("ending at the frame's end (causal)" if j.frames.causal else "centred on the frame")
-        + f", a {j.window_shape[0]} x {j.window_shape[1]} image), labelled with its "
-        "stroke's label",
+        + f", a {j.window_shape[0]} x {j.window_shape[1]} image), labelled "
+        + _labels_text(train_info.get("window_labels", config.window_labels)),
         "",
         "## Network and training",
         "",
@@ -526,14 +645,16 @@ def training_report(
         "## Per epoch",
         "",
         "| epoch | train loss | train acc. (augmented) | val. loss | val. acc. per window "
-        "| val. acc. per stroke | val. stroke AUC | s |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| val. acc. per window (frame label) | val. acc. per stroke | val. stroke AUC "
+        "| val. reward corr. | s |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for s in result.history:
         lines.append(
             f"| {s.epoch} | {s.train_loss:.4f} | {s.train_accuracy:.3f} | {s.val_loss:.4f} | "
-            f"{s.val_window_accuracy:.3f} | {s.val_stroke_accuracy:.3f} | "
-            f"{s.val_stroke_auc:.3f} | {s.seconds:.2f} |"
+            f"{s.val_window_accuracy:.3f} | {_num(s.val_frame_accuracy, '.3f')} | "
+            f"{s.val_stroke_accuracy:.3f} | {s.val_stroke_auc:.3f} | "
+            f"{_num(s.val_reward_corr, '.3f')} | {s.seconds:.2f} |"
         )
     lines += [
         "",
@@ -541,12 +662,17 @@ def training_report(
         "",
         "| measure | this training | paper IV-B |",
         "|---|---:|---:|",
-        f"| accuracy per window (frame) | {result.val_window_accuracy:.1%} | — |",
+        f"| accuracy per window (label: {train_info.get('window_labels', '?')}) | "
+        f"{result.val_window_accuracy:.1%} | — |",
+        f"| accuracy per window against the per-frame label (the cutting model's verdict) | "
+        f"{_num(result.val_frame_accuracy, '.1%')} | — |",
         f"| accuracy per stroke (share of frames judged expert-like >= "
         f"{config.stroke_threshold:g}) | {result.val_stroke_accuracy:.1%} | "
         f"{PAPER_ACCURACY:.1%} (per sample) |",
         f"| stroke AUC (expert strokes ranked by their share of expert-like frames) | "
         f"{result.val_stroke_auc:.3f} | — |",
+        f"| correlation over strokes: frames judged expert-like (the reward) vs frames that "
+        f"cut well | {_num(result.val_reward_corr, '.3f')} | — |",
         "",
         "The paper classifies whole sound samples; here the network judges frames (the reward "
         "counts them) and a stroke is judged by its frames, so the per-stroke row is the one "
@@ -555,9 +681,10 @@ def training_report(
         "Share of frames judged expert-like, per kind of validation stroke (the reward of a "
         "stroke is this share times its frames):",
         "",
-        "| kind | label | strokes | mean | min | max |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| kind | label | strokes | mean | min | max | frames that cut well (mean) |",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
+    good = result.val_stroke_good
     kinds = np.array(dataset.kinds)[result.val_strokes]
     labels = dataset.labels[result.val_strokes]
     for kind in sorted(set(kinds.tolist()), key=lambda k: (-int(labels[kinds == k][0]), k)):
@@ -565,7 +692,8 @@ def training_report(
         sh = result.val_stroke_share[sel]
         lines.append(
             f"| {kind} | {int(labels[sel][0])} | {int(sel.sum())} | {sh.mean():.2f} | "
-            f"{sh.min():.2f} | {sh.max():.2f} |"
+            f"{sh.min():.2f} | {sh.max():.2f} | "
+            f"{'—' if good is None else format(float(good[sel].mean()), '.2f')} |"
         )
     lines.append("")
     if cost:
@@ -585,6 +713,22 @@ def training_report(
             "",
         ]
     return "\n".join(lines)
+
+
+def _num(x: float, fmt: str) -> str:
+    return format(x, fmt) if np.isfinite(x) else "—"
+
+
+def _labels_text(mode: str) -> str:
+    if mode == "stroke":
+        return "with its stroke's label"
+    if mode == "frame":
+        return "with its frame's label (the cutting model's verdict)"
+    return (
+        "with its stroke's label; for training, windows whose frame the cutting model judges "
+        "the other way (an expert's frame that did not cut well, a poor stroke's frame that "
+        "did) are left out"
+    )
 
 
 def _augment_text(a: AugmentConfig) -> str:

@@ -632,6 +632,8 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
     def frame_costs(self) -> dict[str, float]:
         """Mean wall time per frame of each part since the environment was made [ms].
 
+        (Or since :meth:`reset_frame_costs`.)
+
         ``physics_control`` (controller ticks and ``mj_step``), ``cutting`` (the saw's tick
         callback), ``synthesis`` (the frame's audio), ``window`` (its spectrogram image),
         ``judge`` (classifier or oracle), ``total``; ``frames`` = frames measured.
@@ -641,6 +643,11 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
         out["total_ms"] = sum(out.values())
         out["frames"] = float(self._cost_frames)
         return out
+
+    def reset_frame_costs(self) -> None:
+        """Start :meth:`frame_costs` afresh (e.g. after warm-up frames)."""
+        self._cost = dict.fromkeys(self._cost, 0.0)
+        self._cost_frames = 0
 
     # ---------------------------------------------------------------- callbacks
     def _saw_tick(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:

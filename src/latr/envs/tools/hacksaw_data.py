@@ -303,6 +303,8 @@ def record_strokes(
 def to_dataset(strokes: list[RecordedStroke] | tuple[RecordedStroke, ...]) -> StrokeDataset:
     """The strokes as a :class:`latr.sound.dataset.StrokeDataset` (source ``hacksaw-env``).
 
+    The oracle's per-frame verdicts go along as the data set's ``frame_labels``.
+
     Raises:
         HacksawError: a stroke in which the robot fell.
     """
@@ -319,6 +321,7 @@ def to_dataset(strokes: list[RecordedStroke] | tuple[RecordedStroke, ...]) -> St
         tuple(s.kind for s in strokes),
         "hacksaw-env",
         starts=np.array([len(s.pre_roll) for s in strokes], dtype=np.int64),
+        frame_labels=tuple(s.oracle for s in strokes),
     )
 
 
