@@ -423,3 +423,33 @@ def test_every_config_field_has_a_docstring(cls) -> None:
     for f in dataclasses.fields(cls):
         after = source.split(f"    {f.name}:", 1)[1].split("\n", 3)
         assert any('"""' in line for line in after[1:3]), f.name
+
+
+def test_the_shipped_classifier_rewards_expert_sawing_over_light_and_hard() -> None:
+    # issue 8, item 10 with the paper's reward: the package's sound classifier, not the oracle.
+    # Measured (seed 11, environment seeds 1 and 2): expert 46/46 frames judged expert-like
+    # (55/56 cut well by the oracle), light 6/3 (0/1), hard 39/42 (8/10): hard sawing is
+    # told from expert sawing only weakly (docs/results/hacksaw/README.md).
+    env = HacksawEnv(HacksawConfig(reward="classifier"))
+    rng = np.random.default_rng(11)
+    reward, cut = {}, {}
+    for kind in ("expert", "light", "hard"):
+        outs = [
+            hd.play_stroke(env, hd.press_profile(hd.KINDS[kind], rng, 80, 0.02), seed=s)
+            for s in (1, 2)
+        ]
+        assert not any(o["fell"] for o in outs)
+        reward[kind] = np.mean([o["reward"] for o in outs])
+        cut[kind] = np.mean([o["depth_gain"] for o in outs])
+    assert reward["expert"] >= 40 and cut["expert"] > 0.8e-3
+    assert reward["light"] <= 12 and cut["light"] < 0.4 * cut["expert"]
+    assert reward["hard"] < reward["expert"]
+    # deterministic for a seed
+    runs = [
+        hd.play_stroke(
+            env, hd.press_profile(hd.KINDS["expert"], np.random.default_rng(3), 80, 0.02), seed=1
+        )
+        for _ in range(2)
+    ]
+    assert np.array_equal(runs[0]["judged"], runs[1]["judged"])
+    assert np.array_equal(runs[0]["audio"], runs[1]["audio"])

@@ -499,9 +499,9 @@ def test_bad_weights_files_give_one_error_naming_the_file(case, saved, tmp_path)
         assert "SHA-256" in text
 
 
-def test_default_weights_missing_says_none_are_shipped(tmp_path, monkeypatch):
+def test_default_weights_missing_says_they_are_the_packages(tmp_path, monkeypatch):
     monkeypatch.setattr(clf, "package_weights", lambda: tmp_path / "data" / "saw_classifier.pt")
-    with pytest.raises(SoundError, match=r"ships none yet.*latr sound train") as err:
+    with pytest.raises(SoundError, match=r"package's own weights.*latr sound train") as err:
         load_classifier()
     assert str(tmp_path / "data" / "saw_classifier.pt") in str(err.value)
 

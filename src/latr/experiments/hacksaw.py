@@ -363,7 +363,9 @@ def summary_rows(runs: Sweep, settings: HacksawSettings) -> list[dict[str, Any]]
     ``reward_*`` are frames judged expert-like per stroke (of 80), ``depth_*_mm`` the cut per
     stroke [mm], ``good_frames_*`` the oracle's good frames per stroke; ``early`` = episodes
     1 .. ``early_episodes``, ``late`` = the last ``late_episodes``; ``demo_accuracy`` is the
-    estimator's agreement with the teacher's hidden actions at the run's end (LATR only).
+    estimator's agreement with the teacher's hidden actions at the run's end (LATR only);
+    ``reward_depth_corr`` the Pearson correlation over the run's episodes between the reward and
+    the cut depth (does a higher reward mean a deeper cut?).
     """
     rows = []
     for algo, algo_runs in runs.items():
@@ -393,6 +395,7 @@ def summary_rows(runs: Sweep, settings: HacksawSettings) -> list[dict[str, Any]]
                     "success_rate": _mean(r["success"]),
                     "success_late": _mean(r["success"][late]),
                     "falls": int(np.nansum(fell)),
+                    "reward_depth_corr": _corr(r["reward"], depth),
                     "demo_accuracy": _last(r["demo_accuracy"]) if algo == "latr" else "",
                     "s_per_episode": round(float(r["wall_time"][-1]) / n, 3),
                 }
@@ -405,12 +408,22 @@ SUMMARY_COLUMNS = (
     ("failed_teachings", "failed teachings"),
     ("reward_early", "reward, early"),
     ("reward_late", "reward, late"),
+    ("good_frames_early", "cut well (oracle), early"),
+    ("good_frames_late", "cut well (oracle), late"),
     ("depth_early_mm", "cut [mm], early"),
     ("depth_late_mm", "cut [mm], late"),
+    ("reward_depth_corr", "r(reward, cut)"),
     ("success_rate", "success"),
     ("s_per_episode", "s / episode"),
 )
 """Columns of ``summary.md``: mean +- sd over the runs of each algorithm."""
+
+
+def _corr(a: np.ndarray, b: np.ndarray) -> float:
+    ok = ~(np.isnan(a) | np.isnan(b))
+    if ok.sum() < 3 or np.std(a[ok]) == 0 or np.std(b[ok]) == 0:
+        return float("nan")
+    return round(float(np.corrcoef(a[ok], b[ok])[0, 1]), 4)
 
 
 def summary_markdown(rows: Sequence[dict[str, Any]], settings: HacksawSettings) -> str:
@@ -423,7 +436,9 @@ def summary_markdown(rows: Sequence[dict[str, Any]], settings: HacksawSettings) 
         f"how many have finished. Reward: frames judged expert-like per stroke (of "
         f"{settings.env.n_frames}, judge: {settings.env.reward}); early = episodes "
         f"1-{settings.early_episodes}, late = the last {settings.late_episodes}; mean +- sd over "
-        "runs. "
+        "runs. Cut well (oracle): the frames the cutting model itself judges good, whichever "
+        "judge gives the reward; r(reward, cut): the correlation of reward and cut depth over "
+        "a run's episodes. "
         + (
             f"Paper: LATR asked for teaching {PAPER_REQUESTS:g} times on average."
             if paper

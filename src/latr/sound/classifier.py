@@ -38,8 +38,9 @@ Files: ``NAME.pt`` holds the ``state_dict`` (``torch.save``, read back with
 ``torch.load(weights_only=True)``: tensors only, never code); ``NAME.json`` beside it holds the
 architecture, the frame and spectrogram parameters, the sample rate, the normalisation, the
 decision threshold, the training summary, the data set's hash and the SHA-256 of the ``.pt``.
-The package ships none yet (``latr/data/saw_classifier.pt`` is written by
-``latr sound train --install`` from the environment's recorded strokes).
+The package ships ``latr/data/saw_classifier.pt`` and ``.json``, written by
+``latr sound train --install`` from strokes recorded in the hacksaw environment (the command
+and its report: ``docs/results/hacksaw/classifier``).
 """
 
 from __future__ import annotations
@@ -74,8 +75,8 @@ STEM = "saw_classifier"
 """File names of the weights: ``saw_classifier.pt`` and ``saw_classifier.json``."""
 
 REGENERATE = (
-    "`latr sound train --out DIR --data STROKES.npz --install` regenerates them "
-    "(saw_classifier.pt and .json)"
+    "`latr sound train --out DIR --from-env 240 --window-labels frame --install` regenerates "
+    "them (saw_classifier.pt and .json)"
 )
 """How to make new weights, for the errors of :func:`load_classifier`."""
 
@@ -597,7 +598,11 @@ def load_classifier(path: str | os.PathLike[str] | None = None) -> SawJudge:
     pt, js = _paths(path)
     missing = [p for p in (pt, js) if not p.is_file()]
     if missing:
-        shipped = " (the package ships none yet)" if pt == package_weights() else ""
+        shipped = (
+            " (the package's own weights: a damaged install, or a checkout without them)"
+            if pt == package_weights()
+            else ""
+        )
         raise SoundError(
             f"saw classifier file {' and '.join(str(p) for p in missing)} "
             f"{'is' if len(missing) == 1 else 'are'} missing{shipped}; {REGENERATE}"
