@@ -251,12 +251,20 @@ def reproduce_hacksaw(
     n_demo_ini: Annotated[float | None, typer.Option(help="override N_demo_ini (10)")] = None,
     decay_ratio: Annotated[float | None, typer.Option(help="override r_d (2)")] = None,
     dqn: Annotated[bool, typer.Option(help="include the DQN baseline")] = True,
+    demo_labels: Annotated[
+        str,
+        typer.Option(
+            help="the demonstrations' actions: estimator (Algorithm 4) | hidden (an ablation: "
+            "the simulated person's true force changes, which a real person's are not)"
+        ),
+    ] = "estimator",
 ) -> None:
     """LATR and DQN on the hacksaw, taught by a simulated person: fig8.png, summary.csv/.md."""
     from dataclasses import replace
 
     from latr.envs.tools.hacksaw import REWARDS
     from latr.experiments.hacksaw import HacksawSettings, reproduce
+    from latr.learners.sb3 import DEMO_LABELS
 
     _check_out(out)
     judge = reward if reward is not None else "classifier"
@@ -270,9 +278,17 @@ def reproduce_hacksaw(
         "n_demo_ini": n_demo_ini,
         "decay_ratio": decay_ratio,
     }
+    if demo_labels not in DEMO_LABELS:
+        _fail(f"unknown --demo-labels {demo_labels!r}; valid: {', '.join(DEMO_LABELS)}")
     try:  # the settings check themselves (ir >= 0, N_demo_ini >= 0, ...)
         chosen = {k: v for k, v in overrides.items() if v is not None}
-        s = replace(s, include_dqn=dqn, env=replace(s.env, reward=judge), **chosen)
+        s = replace(
+            s,
+            include_dqn=dqn,
+            demo_labels=demo_labels,
+            env=replace(s.env, reward=judge),
+            **chosen,
+        )
         reproduce(out, s, workers=workers)
     except (FileNotFoundError, ValueError) as err:
         _fail(str(err))

@@ -33,6 +33,7 @@ def tiny() -> HacksawSettings:
         dqn=replace(DQNSettings(), net_arch=(16, 16), learning_starts=40),
         env=HacksawConfig(n_frames=20),
         person=PersonModel(min_good_frames=0, min_depth=0.0),
+        baseline_strokes=2,
     )
 
 
@@ -78,6 +79,11 @@ def test_a_tiny_sweep_writes_fig8_summary_and_logs(swept, tiny) -> None:
     assert rows["dqn"]["depth_late_mm"] == pytest.approx(1e3 * dqn["depth_gain"].mean(), abs=1e-4)
     text = (out / "summary.csv").read_text().splitlines()
     assert text[0].startswith("algorithm,seed,episodes,requests,taught,failed_teachings,")
+    # the strokes on F_def alone, the reference of "did learning raise the cut?"
+    base = json.loads((out / "baseline.json").read_text())
+    assert base["strokes"] == 2 and base["judge"] == "oracle" and base["falls"] == 0
+    assert 0 < base["depth_mm_mean"] < 1 and 0 <= base["reward_mean"] <= 20
+    assert "F_def alone" in (out / "summary.md").read_text()
     assert len(text) == 3
     assert "| latr | 1 | 1 +- 0 |" in (out / "summary.md").read_text()
     summary = json.loads((out / "runs" / "latr" / "seed0" / "summary.json").read_text())

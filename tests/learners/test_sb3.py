@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -224,3 +225,35 @@ def test_estimator_after_replay_ring_wraps(dqn_kwargs, teacher):
     learn_episodes(model, 12)
     assert model.replay_buffer.full
     assert model.latr.history[-1].estimator_score > 0.8
+
+
+def test_hidden_labels_ablation_uses_the_teachers_true_actions(dqn_kwargs, teacher):
+    cfg = LATRConfig(
+        window=1, interval=2, improve_threshold=math.inf, n_demo_ini=1, demo_labels="hidden"
+    )
+    model = LATRDQN("MlpPolicy", gym.make(ENV_ID), latr_config=cfg, teacher=teacher, **dqn_kwargs)
+    learn_episodes(model, 5)
+    buf = model.latr.demo_buffer
+    n = len(buf)
+    assert n == 200 and buf.labelled and model.latr.n_taught == 1
+    assert np.array_equal(buf.actions[:n], buf.hidden_actions[:n])
+    assert model.latr.history[-1].demo_accuracy == 1.0
+    # the estimator still learns and is still scored on its held-out replay transitions
+    assert model.latr.history[-1].estimator_score > 0.5
+
+
+def test_hidden_labels_need_a_teacher_that_records_them(dqn_kwargs, teacher):
+    with pytest.raises(LATRError, match="demo_labels must be one of"):
+        LATRConfig(demo_labels="true")
+
+    class Silent:
+        observation_space, action_space = teacher.observation_space, teacher.action_space
+
+        def demonstrate(self, rng):
+            demo = teacher.demonstrate(rng)
+            return dataclasses.replace(demo, hidden_actions=None, source="a person")
+
+    cfg = LATRConfig(window=1, interval=2, improve_threshold=math.inf, demo_labels="hidden")
+    model = LATRDQN("MlpPolicy", gym.make(ENV_ID), latr_config=cfg, teacher=Silent(), **dqn_kwargs)
+    with pytest.raises(LATRError, match=r"records none.*demo_labels='estimator'"):
+        learn_episodes(model, 5)

@@ -133,6 +133,28 @@ class DemonstrationBuffer:
         self.clipped_fraction = float(np.mean(est.clipped))
         self.labelled = True
 
+    def label_with_hidden(self) -> None:
+        """An ablation of Algorithm 4: label every stored transition with the teacher's true action.
+
+        For diagnosis only (how much do wrong estimates cost?): a real teacher's actions are
+        not observable. Every stored transition must know its hidden action.
+
+        Raises:
+            ValueError: a stored transition whose teacher did not record its action.
+        """
+        n = len(self)
+        if n == 0:
+            return
+        if not self.hidden_known[:n].all():
+            raise ValueError(
+                f"{int((~self.hidden_known[:n]).sum())} of {n} demonstration transitions have no "
+                "recorded teacher action; labels from the hidden actions need a teacher that "
+                "records them (Demonstration.hidden_actions)"
+            )
+        self.actions[:n] = self.hidden_actions[:n]
+        self.clipped_fraction = 0.0
+        self.labelled = True
+
     def sample(self, batch_size: int, rng: np.random.Generator) -> DemoTransitions:
         """Uniform minibatch of stored transitions (with replacement, as the replay buffer)."""
         if not self.labelled:

@@ -26,6 +26,7 @@ processes and resume as in :mod:`latr.experiments.pendulum` (:mod:`latr.experime
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
@@ -63,6 +64,8 @@ INFO_KEYS = ("depth_gain", "stroke.oracle_reward", "stroke.fell")
 cut well by the cutting model's oracle (the ground truth whichever judge gives the reward), and
 whether the robot fell."""
 EXPERIMENT = "hacksaw"
+BASELINE_SEED = 10_000
+"""First environment seed of the ``F_def`` baseline strokes."""
 """The ``experiment`` entry of a hacksaw sweep's ``settings.json``."""
 
 
@@ -108,6 +111,10 @@ class HacksawSettings:
     demo_updates_in_warmup: bool = True
     """Demonstration updates also during SB3's warm-up (``LATRConfig.demo_updates_in_warmup``);
     no teaching can come that early with k = m = 5."""
+    demo_labels: str = "estimator"
+    """How the teachings get their actions (``LATRConfig.demo_labels``): the estimator
+    (Algorithm 4); ``"hidden"`` is an ablation with the simulated person's true force changes
+    (what LATR would learn with a perfect estimator)."""
     dqn: DQNSettings = field(default_factory=hacksaw_dqn)
     """Q-learning of both algorithms (not given for the hacksaw): the pendulum's (paper IV-A-1,
     "LATR and DQN shares the same network structures"), a 150-150 tanh Q-network, Adam 1e-3,
@@ -133,6 +140,10 @@ class HacksawSettings:
     after around 90th episode")."""
     smooth: int = 10
     """Moving average of Fig. 8 [episodes] (paper: "in average over 10 episodes")."""
+    baseline_strokes: int = 10
+    """Strokes played on ``F_def`` alone (the action "keep both" every frame: the offline plan,
+    no learning) for ``baseline.json``, the reference of "did learning raise the cut?"; 0: none.
+    Environment seeds ``BASELINE_SEED + i``, apart from the runs'."""
 
     def __post_init__(self) -> None:
         for name in ("episodes", "seeds", "early_episodes", "late_episodes", "smooth"):
@@ -151,6 +162,8 @@ class HacksawSettings:
     def quick(cls) -> HacksawSettings:
         """A small version: 1 seed x 8 episodes, k = 1 and m = 4 so that a teaching can come.
 
+        Two baseline strokes on ``F_def``.
+
         With the paper's k = m = 5 no request is possible before episode 15; here checks come at
         episodes 4 and 8, and updates start after 2 strokes (160 frames).
         """
@@ -160,6 +173,7 @@ class HacksawSettings:
             window=1,
             interval=4,
             dqn=replace(hacksaw_dqn(), learning_starts=160),
+            baseline_strokes=2,
         )
 
     def latr_config(self, seed: int) -> LATRConfig:
@@ -175,6 +189,7 @@ class HacksawSettings:
             seed=seed,
             strict=self.strict,
             demo_updates_in_warmup=self.demo_updates_in_warmup,
+            demo_labels=self.demo_labels,
         )
 
     def runs(self) -> list[RunKey]:
@@ -315,8 +330,63 @@ def reproduce(
             show_progress,
             _finished_line,
         )
+    if settings.baseline_strokes > 0 and not (out / "baseline.json").exists():
+        base = fdef_baseline(settings)
+        if base is not None:
+            write_text_atomic(out / "baseline.json", json.dumps(base, indent=2))
     write_results(out, settings)
     return out
+
+
+def fdef_baseline(settings: HacksawSettings) -> dict[str, Any] | None:
+    """``settings.baseline_strokes`` strokes on ``F_def`` alone: the reward and cut before learning.
+
+    Each frame takes the action that keeps both targets (a change of 0 N), so the robot
+    presses the offline plan's ``F_def``; the environment is ``settings.env`` (its judge, its
+    synthesiser randomised per stroke), seeds ``BASELINE_SEED + i``.
+
+    Returns:
+        Means and standard deviations over the strokes (reward, the oracle's good frames, cut
+        depth [mm]) and the falls; None when the actions have no 0 N change.
+    """
+    from latr.envs.tools.hacksaw import HacksawEnv
+
+    steps = list(settings.env.action_steps)
+    if 0.0 not in steps:
+        return None
+    keep = steps.index(0.0) * (len(steps) + 1)  # (0, 0): right * len + left
+    env = HacksawEnv(settings.env)
+    reward, good, depth, falls = [], [], [], 0
+    for i in range(settings.baseline_strokes):
+        env.reset(seed=BASELINE_SEED + i)
+        info: dict[str, Any] = {}
+        done = False
+        while not done:
+            _, _, terminated, truncated, info = env.step(keep)
+            done = terminated or truncated
+        stroke = info["stroke"]
+        reward.append(stroke["reward"])
+        good.append(stroke["oracle_reward"])
+        depth.append(1e3 * stroke["depth_gain"])
+        falls += int(stroke["fell"])
+    return {
+        "what": "F_def alone: the action keeping both targets every frame (no learning)",
+        "strokes": settings.baseline_strokes,
+        "first_seed": BASELINE_SEED,
+        "judge": settings.env.reward,
+        "reward_mean": float(np.mean(reward)),
+        "reward_sd": float(np.std(reward)),
+        "good_frames_mean": float(np.mean(good)),
+        "depth_mm_mean": float(np.mean(depth)),
+        "depth_mm_sd": float(np.std(depth)),
+        "falls": falls,
+    }
+
+
+def read_baseline(out: Path) -> dict[str, Any] | None:
+    """``out/baseline.json`` (see :func:`fdef_baseline`), or None where there is none."""
+    file = out / "baseline.json"
+    return read_json_object(file) if file.exists() else None
 
 
 # ---- results -----------------------------------------------------------------------------
@@ -339,9 +409,10 @@ def write_results(out: Path, settings: HacksawSettings) -> int:
     if not runs:
         return 0
     rows = summary_rows(runs, settings)
+    base = read_baseline(out)
     write_rows_csv(out / "summary.csv", rows)
-    write_text_atomic(out / "summary.md", summary_markdown(rows, settings))
-    plot_fig8(runs, settings, out / "fig8.png")
+    write_text_atomic(out / "summary.md", summary_markdown(rows, settings, base))
+    plot_fig8(runs, settings, out / "fig8.png", base)
     return sum(len(r) for r in runs.values())
 
 
@@ -364,6 +435,7 @@ def summary_rows(runs: Sweep, settings: HacksawSettings) -> list[dict[str, Any]]
     stroke [mm], ``good_frames_*`` the oracle's good frames per stroke; ``early`` = episodes
     1 .. ``early_episodes``, ``late`` = the last ``late_episodes``; ``demo_accuracy`` is the
     estimator's agreement with the teacher's hidden actions at the run's end (LATR only);
+    ``teaching_reward`` the mean reward of the stored teachings (LATR only);
     ``reward_depth_corr`` the Pearson correlation over the run's episodes between the reward and
     the cut depth (does a higher reward mean a deeper cut?).
     """
@@ -397,6 +469,9 @@ def summary_rows(runs: Sweep, settings: HacksawSettings) -> list[dict[str, Any]]
                     "falls": int(np.nansum(fell)),
                     "reward_depth_corr": _corr(r["reward"], depth),
                     "demo_accuracy": _last(r["demo_accuracy"]) if algo == "latr" else "",
+                    "teaching_reward": (
+                        _mean(r.get("demo_return", np.full(n, np.nan))) if algo == "latr" else ""
+                    ),
                     "s_per_episode": round(float(r["wall_time"][-1]) / n, 3),
                 }
             )
@@ -413,6 +488,7 @@ SUMMARY_COLUMNS = (
     ("depth_early_mm", "cut [mm], early"),
     ("depth_late_mm", "cut [mm], late"),
     ("reward_depth_corr", "r(reward, cut)"),
+    ("teaching_reward", "reward of the teachings"),
     ("success_rate", "success"),
     ("s_per_episode", "s / episode"),
 )
@@ -426,8 +502,16 @@ def _corr(a: np.ndarray, b: np.ndarray) -> float:
     return round(float(np.corrcoef(a[ok], b[ok])[0, 1]), 4)
 
 
-def summary_markdown(rows: Sequence[dict[str, Any]], settings: HacksawSettings) -> str:
-    """The per-algorithm means of ``summary.csv`` as Markdown, the paper's requests beside."""
+def summary_markdown(
+    rows: Sequence[dict[str, Any]],
+    settings: HacksawSettings,
+    baseline: dict[str, Any] | None = None,
+) -> str:
+    """The per-algorithm means of ``summary.csv`` as Markdown, the paper's requests beside.
+
+    With ``baseline`` (:func:`fdef_baseline`), a last paragraph gives the strokes on ``F_def``
+    alone.
+    """
     paper = settings.episodes == PAPER_EPISODES
     lines = [
         "# Hacksaw (paper IV-B): LATR and DQN",
@@ -452,18 +536,30 @@ def summary_markdown(rows: Sequence[dict[str, Any]], settings: HacksawSettings) 
         mine = [r for r in rows if r["algorithm"] == algo]
         cells = []
         for key, _ in SUMMARY_COLUMNS:
-            x = np.array([float(r[key]) for r in mine])
+            x = np.array([float(r[key]) if r[key] != "" else math.nan for r in mine])
             x = x[~np.isnan(x)]
             cells.append(f"{x.mean():.3g} +- {x.std():.2g}" if len(x) else "-")
         lines.append(f"| {algo} | {len(mine)} | " + " | ".join(cells) + " |")
+    if baseline is not None:
+        lines += [
+            "",
+            f"Before learning, {baseline['strokes']} strokes on F_def alone (the action keeping "
+            f"both targets every frame, environment seeds {baseline['first_seed']}-"
+            f"{baseline['first_seed'] + baseline['strokes'] - 1}): reward "
+            f"{baseline['reward_mean']:.3g} +- {baseline['reward_sd']:.2g}, cut well (oracle) "
+            f"{baseline['good_frames_mean']:.3g}, cut {baseline['depth_mm_mean']:.3g} +- "
+            f"{baseline['depth_mm_sd']:.2g} mm, {baseline['falls']} falls (`baseline.json`).",
+        ]
     return "\n".join(lines) + "\n"
 
 
-def plot_fig8(runs: Sweep, settings: HacksawSettings, path: Path) -> None:
+def plot_fig8(
+    runs: Sweep, settings: HacksawSettings, path: Path, baseline: dict[str, Any] | None = None
+) -> None:
     """Fig. 8: the reward's moving average over ``smooth`` episodes, mean +- 1 sigma over runs.
 
     A second panel shows the cut depth per stroke the same way (the paper's figure has the
-    reward only).
+    reward only). With ``baseline`` a dashed line marks each on ``F_def`` alone.
     """
     import matplotlib
 
@@ -485,6 +581,11 @@ def plot_fig8(runs: Sweep, settings: HacksawSettings, path: Path) -> None:
         if all("depth_gain" in r for r in cols):
             color = line.get_color()
             plot_reward_band(ax2, cols, smooth, name, column="depth_gain", scale=1e3, color=color)
+    if baseline is not None:
+        ax.axhline(
+            baseline["reward_mean"], color="gray", ls="--", lw=1, label="F_def alone (no learning)"
+        )
+        ax2.axhline(baseline["depth_mm_mean"], color="gray", ls="--", lw=1, label="F_def alone")
     paper = f" (paper: {PAPER_REQUESTS:g} requests)" if settings.episodes == PAPER_EPISODES else ""
     ax.set(
         xlabel="episode",

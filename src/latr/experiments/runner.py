@@ -59,10 +59,11 @@ EPISODE_COLUMNS = (
 )
 """Columns every ``episodes.csv`` has; teaching columns are empty for a plain algorithm."""
 
-LATER_COLUMNS = ("demo_updates", "demo_mse", "demo_clipped")
+LATER_COLUMNS = ("demo_updates", "demo_mse", "demo_clipped", "demo_return")
 """Columns written since (absent from older logs, so not required when reading):
 demonstration updates made in the episode, and for Box actions the labels' squared error and
-the fraction of labels clipped into the action bounds (see ``EpisodeRecord``)."""
+the fraction of labels clipped into the action bounds, and the return of the teaching stored
+before the episode (see ``EpisodeRecord``)."""
 
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
@@ -339,6 +340,7 @@ def run_training(
                 demo_updates=rec.demo_updates,
                 demo_mse=_fmt(rec.demo_mse),
                 demo_clipped=_fmt(rec.demo_clipped),
+                demo_return=_fmt(rec.demo_return),
             )
     write_text_atomic(out / "episodes.csv", episodes_csv(rows, spec.info_keys))
     if spec.save_agent:

@@ -75,6 +75,10 @@ from latr.learners.errors import LATRError
 __all__ = ["LATRError"]  # re-exported: raised by every learner module
 
 
+DEMO_LABELS = ("estimator", "hidden")
+"""Values of :attr:`LATRConfig.demo_labels`."""
+
+
 @dataclass(frozen=True)
 class LATRConfig:
     """Parameters LATR adds to the underlying off-policy algorithm.
@@ -104,6 +108,10 @@ class LATRConfig:
             not sample. True (default): a teaching stored during the warm-up gets its updates;
             False: they wait for ``learning_starts`` like the replay updates (measured in
             ``docs/results/pendulum/warmup``).
+        demo_labels: how the demonstrations get their actions: ``"estimator"`` (default,
+            Algorithm 4: the inverse-dynamics estimate) or ``"hidden"``, an ablation for
+            diagnosis that labels them with the teacher's true actions (only for teachers that
+            record them in ``Demonstration.hidden_actions``; a person's are unobservable).
     """
 
     window: int = 5
@@ -117,12 +125,17 @@ class LATRConfig:
     seed: int | None = None
     strict: bool = False
     demo_updates_in_warmup: bool = True
+    demo_labels: str = "estimator"
 
     def __post_init__(self) -> None:
         self.trigger()  # validates k, ir, m, rule
         self.schedule()  # validates N_demo_ini, r_d
         if self.demo_capacity < 1:
             raise LATRError(f"demo_capacity must be >= 1, got {self.demo_capacity}")
+        if self.demo_labels not in DEMO_LABELS:
+            raise LATRError(
+                f"demo_labels must be one of {', '.join(DEMO_LABELS)}, got {self.demo_labels!r}"
+            )
 
     def trigger(self) -> TeachingTrigger:
         """The checkTeaching of these parameters."""
@@ -178,6 +191,7 @@ class EpisodeRecord:
             hidden teacher actions (in the replay buffer's scaled units), where known.
         demo_clipped: Box actions: fraction of demonstration labels clipped into the action
             bounds at this episode's end.
+        demo_return: the return of the teaching stored before this episode (None if none).
     """
 
     episode: int
@@ -195,6 +209,7 @@ class EpisodeRecord:
     demo_updates: int = 0
     demo_mse: float | None = None
     demo_clipped: float | None = None
+    demo_return: float | None = None
 
 
 @dataclass(frozen=True)
@@ -575,7 +590,7 @@ class LATRMixin(OffPolicyAlgorithm):
         # Algorithm 1, line 17 = Algorithm 4: fit f on D_exp, relabel D_demo.
         latr.last_fit = self._fit_estimator()
         buffer = latr.demo_buffer
-        buffer.relabel(latr.estimator)
+        self._label_demonstrations()
         success = info.get("is_success")
         box = not latr.estimator.discrete
         record = EpisodeRecord(
@@ -594,6 +609,7 @@ class LATRMixin(OffPolicyAlgorithm):
             demo_updates=latr.demo_updates,
             demo_mse=buffer.label_mse(),
             demo_clipped=buffer.clipped_fraction if box and len(buffer) else None,
+            demo_return=latr.events[-1].demo_return if latr.taught else None,
         )
         latr.history.append(record)
         latr.current_return, latr.current_length = 0.0, 0
@@ -602,6 +618,14 @@ class LATRMixin(OffPolicyAlgorithm):
         if latr.last_episode is None or latr.episode <= latr.last_episode:
             self._start_episode()
         self._log_episode(record)
+
+    def _label_demonstrations(self) -> None:
+        """Algorithm 4, lines 3-4 (or the ``demo_labels="hidden"`` ablation)."""
+        latr = self.latr
+        if latr.config.demo_labels == "hidden":
+            latr.demo_buffer.label_with_hidden()
+        else:
+            latr.demo_buffer.relabel(latr.estimator)
 
     def _fit_estimator(self) -> FitResult:
         rb = self.replay_buffer
@@ -632,8 +656,14 @@ class LATRMixin(OffPolicyAlgorithm):
                 latr.events.append(TeachingEvent(e, "failed", 0, math.nan, ""))
             else:
                 demo.check_space(self.observation_space)
+                if latr.config.demo_labels == "hidden" and demo.hidden_actions is None:
+                    raise LATRError(
+                        "demo_labels='hidden' labels demonstrations with the teacher's true "
+                        f"actions, but this teacher ({demo.source or 'unnamed'}) records none; "
+                        "use demo_labels='estimator'"
+                    )
                 latr.demo_buffer.add(self._in_buffer_units(demo))
-                latr.demo_buffer.relabel(latr.estimator)
+                self._label_demonstrations()
                 latr.e_prev = e
                 latr.taught = True
                 latr.events.append(
