@@ -32,7 +32,8 @@ KEEP = 12  # action (0, 0): keep both targets
 
 @pytest.fixture(scope="module")
 def env() -> HacksawEnv:
-    return HacksawEnv()
+    """The oracle judge: these tests check the physics (the classifier's own test is below)."""
+    return HacksawEnv(HacksawConfig(reward="oracle"))
 
 
 def rollout(env: HacksawEnv, actions, seed: int):
@@ -105,7 +106,7 @@ def test_seeded_episodes_are_identical_and_seeds_differ(env: HacksawEnv) -> None
     actions = list(rng.integers(0, 25, size=30))
     obs_a, rew_a, info_a = rollout(env, actions, seed=3)
     audio_a, pre_a = env.recording()
-    other = HacksawEnv()
+    other = HacksawEnv(env.config)
     obs_b, rew_b, info_b = rollout(other, actions, seed=3)
     audio_b, pre_b = other.recording()
     np.testing.assert_array_equal(obs_a, obs_b)
@@ -196,7 +197,7 @@ def test_expert_profile_cuts_and_scores_light_and_hard_do_not(env: HacksawEnv) -
 
 
 def test_reward_terms_sum_to_the_reward_and_info_holds_the_ground_truth() -> None:
-    env = HacksawEnv(HacksawConfig(fall_penalty=5.0))
+    env = HacksawEnv(HacksawConfig(fall_penalty=5.0, reward="oracle"))
     _, rewards, infos = rollout(env, raise_then_keep(8), seed=1)
     for r, info in zip(rewards, infos, strict=True):
         assert r == info["reward_judged"] + info["reward_fall"]

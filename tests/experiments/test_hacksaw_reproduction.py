@@ -31,7 +31,7 @@ def tiny() -> HacksawSettings:
         window=1,
         interval=2,
         dqn=replace(DQNSettings(), net_arch=(16, 16), learning_starts=40),
-        env=HacksawConfig(n_frames=20),
+        env=HacksawConfig(n_frames=20, reward="oracle"),
         person=PersonModel(min_good_frames=0, min_depth=0.0),
         baseline_strokes=2,
     )

@@ -273,6 +273,7 @@ def test_training_is_deterministic_and_leaves_global_random_state_alone():
     sa, sb, sc = (r.judge.model.state_dict() for r in (a, b, c))
     assert all(torch.equal(sa[k], sb[k]) for k in sa)
     assert not all(torch.equal(sa[k], sc[k]) for k in sa)
+
     def timeless(h):  # all but the seconds (and the NaN of measures without frame labels)
         return [v for k, v in h._asdict().items() if k != "seconds" and v == v]
 

@@ -126,8 +126,8 @@ class HacksawSettings:
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     """The action estimator (paper IV-A-1: one hidden layer of 100 ReLU, Adam 1e-3)."""
     env: HacksawConfig = field(default_factory=HacksawConfig)
-    """The task (``latr/Hacksaw-v0``); its ``reward`` is the judge (``latr reproduce hacksaw``
-    uses the sound classifier by default, the paper's reward, and ``oracle`` on request)."""
+    """The task (``latr/Hacksaw-v0``); its ``reward`` is the judge: the sound classifier by
+    default, the paper's reward, and ``oracle`` on request (``--reward oracle``)."""
     person: PersonModel = field(default_factory=PersonModel)
     """The simulated person who teaches (:mod:`latr.teachers.kinesthetic`)."""
     first_seed: int = 0
@@ -547,8 +547,8 @@ def summary_markdown(
             f"both targets every frame, environment seeds {baseline['first_seed']}-"
             f"{baseline['first_seed'] + baseline['strokes'] - 1}): reward "
             f"{baseline['reward_mean']:.3g} +- {baseline['reward_sd']:.2g}, cut well (oracle) "
-            f"{baseline['good_frames_mean']:.3g}, cut {baseline['depth_mm_mean']:.3g} +- "
-            f"{baseline['depth_mm_sd']:.2g} mm, {baseline['falls']} falls (`baseline.json`).",
+            f"{baseline['good_frames_mean']:.3g}, cut {baseline['depth_mm_mean']:.3f} +- "
+            f"{baseline['depth_mm_sd']:.3f} mm, {baseline['falls']} falls (`baseline.json`).",
         ]
     return "\n".join(lines) + "\n"
 

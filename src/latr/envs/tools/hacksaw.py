@@ -32,8 +32,9 @@ Choices the paper leaves open (all in :class:`HacksawConfig`):
   end, :func:`latr.sound.spectrogram.frame_windows` with ``causal=True``. The microphone runs
   before the stroke: each episode's recording starts with a contact-free pre-roll (room noise
   only, 78 ms) so that the first frames' windows read audio, not padding.
-- **The judge** (``reward``): ``"classifier"``, the NIN classifier of :mod:`latr.sound.classifier`
-  (loaded on the first reset, any :class:`FrameJudge` can be passed instead), or ``"oracle"``, a
+- **The judge** (``reward``): ``"classifier"`` (default), the NIN classifier of
+  :mod:`latr.sound.classifier` whose weights ship with the package (loaded on the first reset;
+  any :class:`FrameJudge` can be passed instead), or ``"oracle"``, a
   ground-truth judge from the cutting model (:class:`OracleConfig`: the blade moves, is neither
   stuck nor binding, and its chip per tooth lies in a band). The oracle's verdict is in ``info``
   whichever judge gives the reward. A frame in which the robot falls is never expert-like.
@@ -305,9 +306,10 @@ class HacksawConfig:
     fresh_cut_depth: float = 0.030
     """With ``keep_kerf``: a reset starts a fresh cut once the kerf is this deep [m] (two thirds
     of the 45 mm bar)."""
-    reward: str = "oracle"
-    """Who judges the frames: ``oracle`` (the cutting model, works without any weights) or
-    ``classifier`` (the NIN sound classifier, :mod:`latr.sound.classifier`, paper IV-B-1)."""
+    reward: str = "classifier"
+    """Who judges the frames: ``classifier`` (the NIN sound classifier of
+    :mod:`latr.sound.classifier`, paper IV-B-1; the package's weights or ``classifier_path``) or
+    ``oracle`` (the cutting model's own verdict, a perfect judge that needs no weights)."""
     classifier_path: str | None = None
     """Weights of the classifier (``.pt``, ``.json`` or their folder); None: the package's."""
     oracle: OracleConfig = field(default_factory=OracleConfig)
@@ -482,8 +484,8 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
     ## Rewards
     ``r_t = 1`` if frame ``t``'s sound is judged expert-like, else 0 (paper IV-B-1), so an
     episode's total is 0-80. The frame's image: the log-mel spectrogram of the 97 ms of audio
-    ending at the frame's end. The judge: the NIN classifier (``reward="classifier"``) or the
-    cutting model's oracle (``"oracle"``, default). On a fall frame, ``-fall_penalty`` (0).
+    ending at the frame's end. The judge: the NIN classifier (``reward="classifier"``, default)
+    or the cutting model's oracle (``"oracle"``). On a fall frame, ``-fall_penalty`` (0).
     ``info`` carries the terms ``reward_judged`` and ``reward_fall``; they sum to the reward.
 
     ## Starting State
