@@ -126,15 +126,17 @@ def bench_hacksaw(
         spec = TrainSpec("latr/Hacksaw-v0", "dqn", None, seed, 1, settings.dqn)
         model = build_model(spec, env, None)
         model.set_logger(configure(None, []))
+        buffer = model.replay_buffer
+        assert buffer is not None  # made by the off-policy algorithm's setup
         rng = np.random.default_rng(seed)
         obs, _ = env.reset(seed=seed)
         total = warmup + frames
         for k in range(total):
             if k == warmup:
                 env.reset_frame_costs()
-            action = int(rng.integers(env.action_space.n))
+            action = int(rng.integers(env.config.n_actions))
             nxt, r, term, trunc, info = env.step(action)
-            model.replay_buffer.add(
+            buffer.add(
                 obs[None], nxt[None], np.array([action]), np.array([r]), np.array([term]), [info]
             )
             obs = nxt

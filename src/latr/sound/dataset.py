@@ -48,6 +48,7 @@ import zipfile
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -200,7 +201,7 @@ class StrokeDataset:
         from latr.core.atomic import write_bytes_atomic
 
         buf = io.BytesIO()
-        extra = {}
+        extra: dict[str, Any] = {}
         if self.frame_labels is not None:
             extra["frame_labels"] = (
                 np.concatenate(self.frame_labels).astype(np.int8)
