@@ -4,7 +4,8 @@ Development tool (not used by the package at run time): solves the ``stand`` pos
 full-body IK with mink, writes the hands' grasp orientations into the tool's grip sites of
 ``scene_workbench.xml``, lets the robot settle under its position servos and stores the settled
 ``qpos`` (and the commanded angles as ``ctrl``) as keyframe ``stand`` of ``scene_workbench.xml``
-and ``scene_humanoid.xml``. See docs/robot.md ("Keyframe stand").
+and ``scene_humanoid.xml``; ``scene_planer.xml`` (the kanna, gripped at the same places) gets the
+same grip frames and keyframe. See docs/robot.md ("Keyframe stand").
 
 Usage::
 
@@ -175,6 +176,30 @@ def write_stand_keyframe(model_dir: Path = MODEL_DIR, settle_s: float = 2.0) -> 
     )
     htext = re.sub(r"  <keyframe>.*?</keyframe>\n", "", hpath.read_text(), flags=re.S)
     hpath.write_text(htext.replace("</mujoco>", hkey + "</mujoco>"))
+    sync_planer_scene(model_dir)
+
+
+def sync_planer_scene(model_dir: Path = MODEL_DIR) -> None:
+    """Copy the tool grip frames and keyframe ``stand`` of the workbench scene to the planer's.
+
+    The kanna's grip sites sit where the hacksaw's do in the tool frame and its tool body starts
+    at the same pose, so the workbench's posture holds the kanna too (the kanna's motion
+    levels the sole on the board itself, :func:`latr.envs.tools.kanna.stroke_plan`).
+    """
+    work = (model_dir / SCENES["workbench"]).read_text()
+    path = model_dir / SCENES["planer"]
+    text = path.read_text()
+    for grip in TOOL_GRIPS.values():
+        site = re.search(rf'<site name="{grip}"[^>]*/>', work)
+        if site is None:
+            raise ValueError(f"no site {grip!r} in {SCENES['workbench']}")
+        text = re.sub(rf'<site name="{grip}"[^>]*/>', site.group(0), text)
+    key = re.search(r"  <keyframe>.*?</keyframe>\n", work, flags=re.S)
+    if key is None:
+        raise ValueError(f"no keyframe in {SCENES['workbench']}")
+    text = re.sub(r"  <keyframe>.*?</keyframe>\n", "", text, flags=re.S)
+    path.write_text(text.replace("</mujoco>", key.group(0) + "</mujoco>"))
+    _load(model_dir, "planer")  # still compiles
 
 
 def main(argv: list[str] | None = None) -> None:

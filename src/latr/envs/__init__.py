@@ -6,9 +6,10 @@
 |-----------------------------|--------------------------------------------|---------|
 | ``latr/SparseCartPole-v0``  | :class:`latr.envs.pendulum.SparseCartPoleEnv` | IV-A |
 | ``latr/Hacksaw-v0``         | :class:`latr.envs.tools.hacksaw.HacksawEnv`   | IV-B |
+| ``latr/Kanna-v0``           | :class:`latr.envs.tools.kanna.KannaEnv`       | IV-C |
 
-The hacksaw is imported only when it is made (``gym.make``): importing ``latr.envs`` does not
-load MuJoCo.
+The tool tasks are imported only when they are made (``gym.make``): importing ``latr.envs`` does
+not load MuJoCo.
 """
 
 from __future__ import annotations
@@ -22,6 +23,9 @@ ENV_ID = "latr/SparseCartPole-v0"
 
 HACKSAW_ID = "latr/Hacksaw-v0"
 """Gymnasium id of the hacksaw task (paper IV-B); ``gym.make(HACKSAW_ID, config=...)``."""
+
+KANNA_ID = "latr/Kanna-v0"
+"""Gymnasium id of the Japanese planer task (paper IV-C); ``gym.make(KANNA_ID, config=...)``."""
 
 
 def register_envs() -> None:
@@ -41,6 +45,13 @@ def register_envs() -> None:
             entry_point="latr.envs.tools.hacksaw:HacksawEnv",
             max_episode_steps=None,
         )
+    if KANNA_ID not in gym.registry:
+        # No TimeLimit: the env ends each stroke itself and gives its verdict on the last frame.
+        gym.register(
+            id=KANNA_ID,
+            entry_point="latr.envs.tools.kanna:KannaEnv",
+            max_episode_steps=None,
+        )
 
 
 register_envs()
@@ -48,6 +59,7 @@ register_envs()
 __all__ = [
     "ENV_ID",
     "HACKSAW_ID",
+    "KANNA_ID",
     "MAX_FRAMES",
     "SUCCESS_FRAMES",
     "SparseCartPoleEnv",

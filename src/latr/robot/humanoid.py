@@ -24,9 +24,11 @@ MODEL_DIR = Path(str(resources.files("latr.robot") / "model"))
 SCENES: dict[str, str] = {
     "workbench": "scene_workbench.xml",
     "humanoid": "scene_humanoid.xml",
+    "planer": "scene_planer.xml",
 }
 """Scene name -> model file: ``workbench`` = robot + bench + wooden bar + hacksaw held by welds,
-``humanoid`` = the robot alone on a floor."""
+``humanoid`` = the robot alone on a floor, ``planer`` = robot + bench + board on its edge +
+Japanese planer (kanna) held by welds (same robot posture and grips as ``workbench``)."""
 
 RLEG_JOINTS = (
     "r_hip_yaw",
@@ -97,8 +99,9 @@ def load_model(scene: str = "workbench") -> mujoco.MjModel:
     """Load a scene of the HRP-2-like humanoid.
 
     Args:
-        scene: ``"workbench"`` (robot holding the hacksaw over the wooden bar, keyframe ``stand``)
-            or ``"humanoid"`` (robot alone on the floor, keyframe ``stand``).
+        scene: ``"workbench"`` (robot holding the hacksaw over the wooden bar, keyframe ``stand``),
+            ``"planer"`` (robot holding a kanna on the edge of a board, keyframe ``stand``) or
+            ``"humanoid"`` (robot alone on the floor, keyframe ``stand``).
 
     Returns:
         The compiled model.

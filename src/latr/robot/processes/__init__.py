@@ -7,8 +7,19 @@ that the wrist F/T sensors measure them like any contact force.
 - :mod:`latr.robot.processes.saw`: hacksaw on a softwood bar (chip formation, friction,
   skating, binding, stick-slip, kerf depth), with the per-tick :class:`SawTrace` a sound
   synthesiser needs.
+- :mod:`latr.robot.processes.planer`: Japanese planer (kanna) on the edge of a board (sole
+  seating on the wood, chip set by the blade's protrusion, skipping, digging in, tear-out
+  against the grain, the surface left behind).
 """
 
+from latr.robot.processes.planer import (
+    PlanerConfig,
+    PlanerError,
+    PlanerProcess,
+    PlanerRegime,
+    PlanerSummary,
+    PlanerTrace,
+)
 from latr.robot.processes.saw import (
     CutForces,
     FrictionState,
@@ -30,6 +41,12 @@ from latr.robot.processes.saw import (
 __all__ = [
     "CutForces",
     "FrictionState",
+    "PlanerConfig",
+    "PlanerError",
+    "PlanerProcess",
+    "PlanerRegime",
+    "PlanerSummary",
+    "PlanerTrace",
     "SawConfig",
     "SawError",
     "SawProcess",
