@@ -256,6 +256,18 @@ def test_latr_json_and_state_must_agree_on_the_config(agent):
         load_agent(agent)
 
 
+def test_an_agent_saved_before_a_config_field_existed_loads_with_its_default(agent):
+    # demo_labels came later: an agent without it in latr.json and latr_state.json still loads
+    meta = json.loads((agent / "latr.json").read_text())
+    old = {k: v for k, v in meta["config"].items() if k != "demo_labels"}
+    state = json.loads((agent / "latr_state.json").read_text())
+    state["config"] = old
+    (agent / "latr_state.json").write_bytes(serialization.to_json(state))
+    _resign(agent, config=old)
+    model = load_agent(agent, env=gym.make(ENV_ID))
+    assert model.latr.config.demo_labels == "estimator"
+
+
 def test_latr_state_in_a_plain_agent_is_refused(agent):
     meta = json.loads((agent / "latr.json").read_text())
     files = {k: v for k, v in meta["files"].items() if k in ("model.zip", "replay_buffer.npz")}

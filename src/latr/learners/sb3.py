@@ -344,7 +344,11 @@ class LATRState:
         s = serialization.read_json(files["latr_state.json"], name, hint)
         if s.get("format") != STATE_FORMAT:
             raise LATRError(f"{name} has format {s.get('format')!r}, not {STATE_FORMAT}; {hint}")
-        if s.get("config") != self.config.to_dict():
+        try:  # through from_dict: a state saved before a field existed reads as its default
+            saved = LATRConfig.from_dict(s["config"])
+        except (KeyError, TypeError, ValueError, LATRError) as err:
+            raise LATRError(f"{name}: its config is malformed ({err}); {hint}") from err
+        if saved != self.config:
             raise LATRError(f"{name}: its config differs from latr.json's; {hint}")
         try:
             for key in self._COUNTERS:
