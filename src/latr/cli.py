@@ -6,6 +6,7 @@
 ``latr plot DIR``              figures of a run or a sweep directory
 ``latr evaluate DIR``          success of saved agents, greedy and epsilon-greedy
 ``latr bench``                 per-frame learning latency against plain SB3 DQN
+``latr report teaching RUN``   the cost of teaching: the teacher's time per run and skill
 ``latr expert ...``            train and record the pendulum's expert teacher
 ``latr robot ...``             the simulated humanoid of Section II
 """
@@ -27,6 +28,8 @@ app.add_typer(robot_app, name="robot")
 app.add_typer(sound_app, name="sound")
 reproduce_app = typer.Typer(help="Reproduce the paper's experiments.", no_args_is_help=True)
 app.add_typer(reproduce_app, name="reproduce")
+report_app = typer.Typer(help="Reports over finished runs.", no_args_is_help=True)
+app.add_typer(report_app, name="report")
 
 try:  # the expert's commands live with the expert
     from latr.experiments.expert_cli import app as expert_app
@@ -128,8 +131,18 @@ def train(
     overwrite: Annotated[
         bool, typer.Option(help="replace the run that --out already holds")
     ] = False,
+    max_requests: Annotated[
+        int | None, typer.Option(min=0, help="teaching budget: most requests in the run")
+    ] = None,
+    max_teaching_minutes: Annotated[
+        float | None,
+        typer.Option(min=0.0, help="teaching budget: most minutes of the teacher's time"),
+    ] = None,
 ) -> None:
-    """Train one run; writes episodes.csv, summary.json, agent/ and tb/ (TensorBoard)."""
+    """Train one run; writes episodes.csv, summary.json, agent/ and tb/ (TensorBoard).
+
+    LATR runs also write teachings.csv (each request's outcome and the teacher's time).
+    """
     import gymnasium as gym
     from rich.progress import Progress
 
@@ -156,6 +169,10 @@ def train(
                 seed=seed,
                 strict=strict,
                 demo_updates_in_warmup=demo_updates_in_warmup,
+                max_requests=max_requests,
+                max_teaching_seconds=(
+                    None if max_teaching_minutes is None else 60.0 * max_teaching_minutes
+                ),
             )
         )
         the_teacher = make_teacher(teacher, env, seed) if latr is not None else None
@@ -454,6 +471,19 @@ def _usage_errors() -> tuple[type[Exception], ...]:
     except ImportError:  # pragma: no cover - Typer versions that use the click package
         from click import ClickException  # type: ignore[no-redef]
     return (ClickException,)
+
+
+@report_app.command("teaching")
+def report_teaching(
+    runs: Annotated[list[Path], typer.Argument(help="run or sweep directories")],
+) -> None:
+    """The cost of teaching: requests, outcomes, frames and the teacher's time, per run, skill."""
+    from latr.experiments.teaching_report import TeachingLogError, teaching_report, teaching_rows
+
+    try:
+        typer.echo(teaching_report(teaching_rows(runs)))
+    except TeachingLogError as err:
+        _fail(str(err))
 
 
 def main() -> None:

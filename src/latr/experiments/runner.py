@@ -343,6 +343,8 @@ def run_training(
                 demo_return=_fmt(rec.demo_return),
             )
     write_text_atomic(out / "episodes.csv", episodes_csv(rows, spec.info_keys))
+    if isinstance(model, LATRMixin):
+        write_text_atomic(out / TEACHINGS_CSV, teachings_csv(model.latr.events))
     if spec.save_agent:
         save_agent(model, out / "agent")
     rewards = np.array([r["reward"] for r in rows], dtype=float)
@@ -360,6 +362,9 @@ def run_training(
         "success_rate": float(np.mean(successes)) if successes else None,
         "requests": model.latr.n_requests if isinstance(model, LATRMixin) else 0,
         "taught": model.latr.n_taught if isinstance(model, LATRMixin) else 0,
+        "teaching_seconds": (
+            round(model.latr.teaching_seconds, 3) if isinstance(model, LATRMixin) else 0.0
+        ),
         "dqn": asdict(spec.dqn) if spec.algorithm.lower() == "dqn" else None,
         "teacher": describe_teacher(teacher),
         "info_keys": list(spec.info_keys),
@@ -448,6 +453,29 @@ def read_episodes(
     if not header or not cols[header[0]]:
         raise ValueError(f"{path} holds no episodes")
     return {k: np.array(v) for k, v in cols.items()}
+
+
+TEACHINGS_CSV = "teachings.csv"
+"""A LATR run's teaching log: one row per request (episode, outcome, transitions, return,
+source, seconds of the teacher's time)."""
+TEACHING_COLUMNS = ("episode", "outcome", "transitions", "demo_return", "source", "seconds")
+"""Columns of ``teachings.csv`` (the fields of ``TeachingEvent``)."""
+
+
+def teachings_csv(events: Sequence[Any]) -> str:
+    """``teachings.csv`` of a run's teaching events (``TeachingEvent``; NaN written empty)."""
+    rows = [
+        {
+            "episode": ev.episode,
+            "outcome": ev.outcome,
+            "transitions": ev.transitions,
+            "demo_return": _fmt(ev.demo_return),
+            "source": ev.source,
+            "seconds": _fmt(ev.seconds),
+        }
+        for ev in events
+    ]
+    return episodes_csv_rows(rows, TEACHING_COLUMNS)
 
 
 def write_rows_csv(path: Path, rows: list[dict[str, Any]]) -> None:

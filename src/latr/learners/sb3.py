@@ -39,9 +39,11 @@ the current episode), ``teaching/demo_transitions``, ``estimator/accuracy`` (Dis
 from __future__ import annotations
 
 import io
+import logging
 import math
 import shutil
 import tempfile
+import time
 import warnings
 import zipfile
 from collections.abc import Callable
@@ -71,6 +73,8 @@ from latr.core.teacher import Demonstration, Teacher, TeachingError, check_teach
 from latr.core.trigger import Rule, TeachingTrigger
 from latr.learners import serialization
 from latr.learners.errors import LATRError
+
+logger = logging.getLogger(__name__)
 
 __all__ = ["LATRError"]  # re-exported: raised by every learner module
 
@@ -112,6 +116,11 @@ class LATRConfig:
             Algorithm 4: the inverse-dynamics estimate) or ``"hidden"``, an ablation for
             diagnosis that labels them with the teacher's true actions (only for teachers that
             record them in ``Demonstration.hidden_actions``; a person's are unobservable).
+        max_requests: a teaching budget: at most this many requests in the whole run (None:
+            no limit). Once reached, checkTeaching's wishes are declined (logged).
+        max_teaching_seconds: a budget of the teacher's time: no request is made once the
+            teachings so far took this many seconds of wall time (a person's minutes; None: no
+            limit). A teaching under way is never cut short.
     """
 
     window: int = 5
@@ -126,12 +135,29 @@ class LATRConfig:
     strict: bool = False
     demo_updates_in_warmup: bool = True
     demo_labels: str = "estimator"
+    max_requests: int | None = None
+    max_teaching_seconds: float | None = None
 
     def __post_init__(self) -> None:
         self.trigger()  # validates k, ir, m, rule
         self.schedule()  # validates N_demo_ini, r_d
         if self.demo_capacity < 1:
             raise LATRError(f"demo_capacity must be >= 1, got {self.demo_capacity}")
+        if self.max_requests is not None and (
+            isinstance(self.max_requests, bool)
+            or not isinstance(self.max_requests, int)
+            or self.max_requests < 0
+        ):
+            raise LATRError(f"max_requests must be an int >= 0 or None, got {self.max_requests!r}")
+        if self.max_teaching_seconds is not None and not (
+            isinstance(self.max_teaching_seconds, int | float)
+            and not isinstance(self.max_teaching_seconds, bool)
+            and self.max_teaching_seconds >= 0
+        ):
+            raise LATRError(
+                "max_teaching_seconds must be a number >= 0 or None, got "
+                f"{self.max_teaching_seconds!r}"
+            )
         if self.demo_labels not in DEMO_LABELS:
             raise LATRError(
                 f"demo_labels must be one of {', '.join(DEMO_LABELS)}, got {self.demo_labels!r}"
@@ -214,13 +240,18 @@ class EpisodeRecord:
 
 @dataclass(frozen=True)
 class TeachingEvent:
-    """One teaching request and its outcome (``"stored"`` or ``"failed"``)."""
+    """One teaching request and its outcome (``"stored"`` or ``"failed"``).
+
+    ``seconds``: wall time the teacher took (the person's time; NaN in logs written before it
+    was recorded).
+    """
 
     episode: int
     outcome: str
     transitions: int
     demo_return: float
     source: str
+    seconds: float = math.nan
 
 
 STATE_FILES = ("latr_state.json", "estimator.pt", "demo_buffer.npz")
@@ -290,11 +321,27 @@ class LATRState:
         self.last_fit = FitResult(math.nan, math.nan, 0)
         self.pending_end: dict[str, Any] | None = None  # info of an episode not yet closed
         self.last_episode: int | None = None  # no teaching is asked for episodes past this
+        self.budget_warned = False  # the teaching budget's warning was given
 
     @property
     def n_requests(self) -> int:
         """Teaching requests so far."""
         return len(self.events)
+
+    @property
+    def teaching_seconds(self) -> float:
+        """Wall time the teachings so far took (events without a time count as 0)."""
+        return float(sum(ev.seconds for ev in self.events if math.isfinite(ev.seconds)))
+
+    def budget_text(self) -> str:
+        """The budget and what of it is spent, for messages."""
+        c = self.config
+        parts = []
+        if c.max_requests is not None:
+            parts.append(f"{self.n_requests} of {c.max_requests} requests")
+        if c.max_teaching_seconds is not None:
+            parts.append(f"{self.teaching_seconds:.1f} of {c.max_teaching_seconds:g} s")
+        return ", ".join(parts) or "no budget"
 
     @property
     def n_taught(self) -> int:
@@ -653,11 +700,25 @@ class LATRMixin(OffPolicyAlgorithm):
         latr.started = True
         latr.demo_updates = 0
         latr.requested = latr.taught = False
-        if latr.teacher is not None and latr.trigger.should_request(latr.episode_rewards, e):
+        wants = latr.teacher is not None and latr.trigger.should_request(latr.episode_rewards, e)
+        if wants and not self._within_budget():
+            wants = False
+            self.logger.record("teaching/budget_declined", 1)
+            if not latr.budget_warned:
+                latr.budget_warned = True
+                logger.warning(
+                    "episode %d: the teaching budget is spent (%s); no more requests",
+                    e,
+                    latr.budget_text(),
+                )
+        if wants:
+            assert latr.teacher is not None
             latr.requested = True
+            t0 = time.perf_counter()
             demo = latr.teacher.demonstrate(latr.rng)
+            seconds = time.perf_counter() - t0
             if demo is None:  # "teaching failed": nothing is stored (paper IV-B-2)
-                latr.events.append(TeachingEvent(e, "failed", 0, math.nan, ""))
+                latr.events.append(TeachingEvent(e, "failed", 0, math.nan, "", seconds))
             else:
                 demo.check_space(self.observation_space)
                 if latr.config.demo_labels == "hidden" and demo.hidden_actions is None:
@@ -671,10 +732,17 @@ class LATRMixin(OffPolicyAlgorithm):
                 latr.e_prev = e
                 latr.taught = True
                 latr.events.append(
-                    TeachingEvent(e, "stored", len(demo), demo.episode_return, demo.source)
+                    TeachingEvent(e, "stored", len(demo), demo.episode_return, demo.source, seconds)
                 )
         # Algorithm 3, line 2: N_demo for the frames of episode e
         latr.n_demo = latr.schedule.n_demo(e, latr.e_prev)
+
+    def _within_budget(self) -> bool:
+        """Whether the teaching budget (``max_requests``, ``max_teaching_seconds``) allows one."""
+        latr, c = self.latr, self.latr.config
+        if c.max_requests is not None and latr.n_requests >= c.max_requests:
+            return False
+        return c.max_teaching_seconds is None or latr.teaching_seconds < c.max_teaching_seconds
 
     def _in_buffer_units(self, demo: Demonstration) -> Demonstration:
         """Box actions: the teacher's hidden actions as SB3 stores actions.
