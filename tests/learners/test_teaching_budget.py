@@ -93,3 +93,12 @@ def test_train_takes_the_budget_on_the_command_line(tmp_path):
         app, [*args[:2], str(tmp_path / "b"), *args[3:], "--max-requests", "-1"]
     )
     assert bad.exit_code == 2
+
+
+def test_overwrite_replaces_the_teaching_log_too(tmp_path):
+    out = tmp_path / "run"
+    args = ["train", "--out", str(out), "--episodes", "5", "--k", "1", "--m", "2", "--ir", "inf"]
+    assert CliRunner().invoke(app, args).exit_code == 0
+    again = CliRunner().invoke(app, [*args, "--ir", "none", "--overwrite"])  # a plain run now
+    assert again.exit_code == 0, again.output
+    assert not (out / "teachings.csv").exists()

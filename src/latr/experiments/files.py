@@ -19,6 +19,7 @@ from latr.core.atomic import atomic_write
 
 RUN_ENTRIES = (
     "episodes.csv",
+    "teachings.csv",
     "summary.json",
     "agent",
     "tb",
