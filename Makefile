@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: install demo test lint typecheck unit reproduce bench constraints clean
+.PHONY: install demo test lint typecheck unit system reproduce bench constraints clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -27,7 +27,16 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
-unit: $(STAMP)
+# Debian packages some tests use (espeak-ng: the spoken request); installed when run as root,
+# else those tests skip and say why
+system:
+	@command -v espeak-ng >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    (apt-get update -qq && apt-get install -y -qq espeak-ng >/dev/null) \
+	      || echo "espeak-ng could not be installed: the speech tests will skip"; \
+	  else echo "espeak-ng is missing (apt-get install espeak-ng): the speech tests will skip"; fi; }
+
+unit: $(STAMP) system
 	$(BIN)/pytest -n 2 -q
 
 test: lint typecheck unit

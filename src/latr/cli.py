@@ -138,6 +138,13 @@ def train(
         float | None,
         typer.Option(min=0.0, help="teaching budget: most minutes of the teacher's time"),
     ] = None,
+    speak: Annotated[
+        bool,
+        typer.Option(
+            help="say each request aloud (espeak-ng; shown and logged where it cannot speak)"
+        ),
+    ] = False,
+    speak_text: Annotated[str, typer.Option(help="what the robot says with --speak")] = "Help!",
 ) -> None:
     """Train one run; writes episodes.csv, summary.json, agent/ and tb/ (TensorBoard).
 
@@ -176,6 +183,10 @@ def train(
             )
         )
         the_teacher = make_teacher(teacher, env, seed) if latr is not None else None
+        if speak and the_teacher is not None:
+            from latr.teachers.speech import Speaker, SpeechConfig, SpokenRequests
+
+            the_teacher = SpokenRequests(the_teacher, Speaker(SpeechConfig(text=speak_text)))
         spec = TrainSpec(env_id=env, algorithm=algo, latr=latr, seed=seed, episodes=episodes)
         if overwrite:  # every input is valid: the old run can go
             clear_run_dir(out)
