@@ -1,7 +1,10 @@
 """Helpers shared by the tests of every package."""
 
+import dataclasses
+import inspect
 import struct
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -33,3 +36,17 @@ class Damage:
 def damage() -> type[Damage]:
     """The :class:`Damage` helpers."""
     return Damage
+
+
+def assert_fields_documented(cls: type) -> None:
+    """Every field of the dataclass ``cls`` has a docstring on one of the two lines after it."""
+    source = inspect.getsource(cls)
+    for f in dataclasses.fields(cls):
+        after = source.split(f"    {f.name}:", 1)[1].split("\n", 3)
+        assert any('"""' in line for line in after[1:3]), f.name
+
+
+@pytest.fixture
+def fields_documented() -> Callable[[type], None]:
+    """:func:`assert_fields_documented`."""
+    return assert_fields_documented

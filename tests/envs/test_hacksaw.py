@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
-import inspect
 
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch
 from gymnasium.error import ResetNeeded
-from gymnasium.utils.env_checker import check_env
 
 from latr.core.teacher import Demonstration
 from latr.envs import HACKSAW_ID
@@ -60,16 +58,8 @@ def raise_then_keep(n_up: int, total: int = 80) -> list[int]:
 
 
 # ------------------------------------------------------------------ registration, checker
-def test_check_env_passes_and_is_registered() -> None:
-    env = gym.make(HACKSAW_ID)
-    assert isinstance(env.unwrapped, HacksawEnv)
-    assert gym.spec(HACKSAW_ID).max_episode_steps is None  # the env ends its strokes itself
-    check_env(env.unwrapped, skip_render_check=True)
-    short = gym.make(HACKSAW_ID, config=HacksawConfig(n_frames=3))
-    short.reset(seed=0)
-    ends = [short.step(KEEP)[2:4] for _ in range(3)]
-    assert ends == [(False, False), (False, False), (False, True)]
-    assert short.unwrapped.max_episode_steps == 3  # type: ignore[attr-defined]
+def test_check_env_passes_and_is_registered(registered) -> None:
+    registered(HACKSAW_ID, HacksawEnv, HacksawConfig(n_frames=3))
 
 
 def test_the_motion_is_generated_once_and_closes_the_stroke(env: HacksawEnv) -> None:
@@ -419,11 +409,8 @@ def test_push_component_can_be_the_learned_one() -> None:
 
 
 @pytest.mark.parametrize("cls", [HacksawConfig, HacksawMotion, OracleConfig, hd.StrokeKind])
-def test_every_config_field_has_a_docstring(cls) -> None:
-    source = inspect.getsource(cls)
-    for f in dataclasses.fields(cls):
-        after = source.split(f"    {f.name}:", 1)[1].split("\n", 3)
-        assert any('"""' in line for line in after[1:3]), f.name
+def test_every_config_field_has_a_docstring(cls, fields_documented) -> None:
+    fields_documented(cls)
 
 
 def test_the_shipped_classifier_rewards_expert_sawing_over_light_and_hard() -> None:

@@ -3,13 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
-import inspect
 
-import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.error import ResetNeeded
-from gymnasium.utils.env_checker import check_env
 
 from latr.envs import KANNA_ID
 from latr.envs.tools.kanna import (
@@ -46,15 +43,8 @@ def press(env: KannaEnv, target: tuple[float, float], seed: int = 0):
 
 
 # ------------------------------------------------------------------ registration, checker
-def test_check_env_passes_and_is_registered() -> None:
-    made = gym.make(KANNA_ID)
-    assert isinstance(made.unwrapped, KannaEnv)
-    assert gym.spec(KANNA_ID).max_episode_steps is None  # the env ends its strokes itself
-    check_env(made.unwrapped, skip_render_check=True)
-    short = gym.make(KANNA_ID, config=KannaConfig(n_frames=3))
-    short.reset(seed=0)
-    ends = [short.step(KEEP)[1:4] for _ in range(3)]
-    assert [e[1:] for e in ends] == [(False, False), (False, False), (False, True)]
+def test_check_env_passes_and_is_registered(registered) -> None:
+    ends = registered(KANNA_ID, KannaEnv, KannaConfig(n_frames=3))
     assert ends[0][0] == ends[1][0] == 0.0 and ends[2][0] in (1.0, -1.0)
 
 
@@ -92,11 +82,8 @@ def test_bad_config_gives_a_clear_error(make, words: str) -> None:
 
 
 @pytest.mark.parametrize("cls", [KannaConfig, KannaMotion, ExpertConfig])
-def test_every_config_field_has_a_docstring(cls) -> None:
-    source = inspect.getsource(cls)
-    for f in dataclasses.fields(cls):
-        after = source.split(f"    {f.name}:", 1)[1].split("\n", 2)
-        assert '"""' in after[1] or '"""' in after[2], f.name
+def test_every_config_field_has_a_docstring(cls, fields_documented) -> None:
+    fields_documented(cls)
 
 
 # ------------------------------------------------------------------ episodes

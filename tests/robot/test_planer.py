@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import math
 
 import numpy as np
@@ -44,11 +43,8 @@ def test_config_values_and_derived_quantities() -> None:
     assert wide.shaving_width == pytest.approx(0.070)  # a board wider than the blade
 
 
-def test_every_config_field_has_a_docstring() -> None:
-    source = inspect.getsource(PlanerConfig)
-    for f in dataclasses.fields(PlanerConfig):
-        after = source.split(f"    {f.name}:", 1)[1].split("\n", 2)
-        assert '"""' in after[1] or '"""' in after[2], f.name
+def test_every_config_field_has_a_docstring(fields_documented) -> None:
+    fields_documented(PlanerConfig)
 
 
 @pytest.mark.parametrize(

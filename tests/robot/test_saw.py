@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import mujoco
 import numpy as np
 import pytest
@@ -42,13 +40,8 @@ def test_config_values_and_derived_quantities() -> None:
     assert CFG.gullet_chip(CFG.cut_length) == pytest.approx(26e-6, rel=0.02)
 
 
-def test_every_config_field_has_a_docstring() -> None:
-    import inspect
-
-    source = inspect.getsource(SawConfig)
-    for f in dataclasses.fields(SawConfig):
-        after = source.split(f"    {f.name}:", 1)[1].split("\n", 2)
-        assert '"""' in after[1] or '"""' in after[2], f.name
+def test_every_config_field_has_a_docstring(fields_documented) -> None:
+    fields_documented(SawConfig)
 
 
 @pytest.mark.parametrize(

@@ -6,6 +6,8 @@
 - :mod:`~latr.envs.tools.kanna`: :class:`~latr.envs.tools.kanna.KannaEnv`, one pull of a
   Japanese planer per episode, +1/-1 by a simulated expert at the stroke's end
   (``latr/Kanna-v0``).
+- :mod:`~latr.envs.tools.base`: :class:`~latr.envs.tools.base.ToolEnv`, what the two share
+  (per-hand target forces on the simulator, the state, stepping, teaching).
 - :mod:`~latr.envs.tools.hacksaw_data`: scripted strokes (expert, too light, too hard, uneven)
   recorded in that environment, the data set of the sound classifier.
 """

@@ -53,37 +53,23 @@ The motion is generated once per :class:`HacksawMotion` and scene and kept for t
 from __future__ import annotations
 
 import math
-import operator
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any, NamedTuple, Protocol, runtime_checkable
+from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 
-import gymnasium as gym
-import mujoco
 import numpy as np
-from gymnasium import spaces
-from gymnasium.error import ResetNeeded
 
-from latr.robot import humanoid, motion
-from latr.robot.control import ControllerConfig, RealTimeController
+from latr.envs.tools import base
+from latr.envs.tools.base import FEATURES, HISTORY, N_FEATURES, TeacherForce, TeachingRun
+from latr.robot import motion
+from latr.robot.control import ControllerConfig
 from latr.robot.processes.saw import SawConfig, SawProcess, SawRegime, SawTrace
-from latr.robot.sim import FrameObservation, SimConfig, ToolSim
+from latr.robot.sim import SimConfig, ToolSim
 from latr.robot.types import MotionPlan
 from latr.sound.audio import SAMPLE_RATE, SoundError
 from latr.sound.spectrogram import SpectrogramConfig, frame_layout, frame_windows
 from latr.sound.synth import ContactTrace, SynthConfig, Synthesizer, SynthRanges
-
-N_FEATURES = 5
-"""State features per frame (paper IV-B-1): push/pull and press reaction of each hand, tool
-velocity."""
-
-HISTORY = 4
-"""Frames of state features in a state (paper IV-B-1: "the last four frames")."""
-
-FEATURES = ("right_push", "right_press", "left_push", "left_press", "tool_velocity")
-"""Names of the features of one frame, in the order of the state vector."""
 
 REGIMES = tuple(r.name.lower() for r in SawRegime)
 """Names of the cutting regimes (:class:`~latr.robot.processes.saw.SawRegime`), by value."""
@@ -142,16 +128,7 @@ class HacksawMotion:
     """Settings of the full-body IK and torque distribution."""
 
     def __post_init__(self) -> None:
-        for name in ("stroke_length", "duration", "press_force", "drive_force"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise HacksawError(f"HacksawMotion.{name} must be finite and >= 0, got {value!r}")
-        if self.duration <= 0 or self.stroke_length <= 0:
-            raise HacksawError("HacksawMotion.duration and stroke_length must be > 0")
-        if not (isinstance(self.n_samples, int) and self.n_samples >= 4):
-            raise HacksawError(
-                f"HacksawMotion.n_samples must be an int >= 4, got {self.n_samples!r}"
-            )
+        base.check_motion(self, HacksawError)
 
 
 @lru_cache(maxsize=8)
@@ -164,11 +141,7 @@ def stroke_plan(stroke: HacksawMotion, scene: str = "workbench") -> MotionPlan:
     Raises:
         latr.robot.motion.MotionError: the stroke is beyond the robot.
     """
-    model = humanoid.load_model(scene)
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
-    mujoco.mj_forward(model, data)
-    start = motion.tool_pose(model, data)
+    model, start = base.stand_tool_pose(scene)
     poses, f_def = motion.sawing_stroke(
         start,
         n_samples=stroke.n_samples,
@@ -178,12 +151,7 @@ def stroke_plan(stroke: HacksawMotion, scene: str = "workbench") -> MotionPlan:
     )
     poses = np.concatenate([poses, poses[:1]])  # close the period: back at the start
     f_def = np.concatenate([f_def, f_def[:1]])
-    plan = motion.generate_motion(
-        model, poses, f_def, stroke.duration / stroke.n_samples, stroke.motion
-    )
-    for array in (plan.qpos, plan.tool_pose, plan.hand_pos, plan.f_def):
-        array.setflags(write=False)
-    return plan
+    return base.frozen_plan(model, poses, f_def, stroke)
 
 
 @dataclass(frozen=True)
@@ -275,12 +243,8 @@ def oracle_verdict(
     return FrameVerdict(bool(good), speed, direction, chip, shares)
 
 
-def _teach_controller() -> ControllerConfig:
-    return ControllerConfig(admittance_stiffness=(200.0, 400.0, 3000.0))
-
-
 @dataclass(frozen=True)
-class HacksawConfig:
+class HacksawConfig(base.FrameConfig):
     """Everything the hacksaw environment needs; the choices the paper leaves open are here."""
 
     n_frames: int = 80
@@ -332,7 +296,7 @@ class HacksawConfig:
     teacher_bodies: tuple[str, str] = ("rarm_link3", "larm_link3")
     """Bodies a teacher pushes on (right, left): the forearms (elbow to wrist), closer to the
     body than the wrist sensors (paper IV-B-2)."""
-    teach_controller: ControllerConfig | None = field(default_factory=_teach_controller)
+    teach_controller: ControllerConfig | None = field(default_factory=base.teaching_controller)
     """Controller while teaching; None: the learning one. Default: the learning gains with a
     stiff press impedance (3 kN/m, about the arm's own contact stiffness, instead of 30 N/m).
     With the soft learning admittance the controller realises ``F_def`` against the teacher
@@ -346,22 +310,13 @@ class HacksawConfig:
     """Bound of the velocity feature in the observation space [m/s] (values are clipped)."""
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.n_frames, int) and self.n_frames >= 1):
-            raise HacksawError(f"n_frames must be an int >= 1, got {self.n_frames!r}")
+        base.check_config(self, HacksawError)
         if self.force_component not in COMPONENTS:
             raise HacksawError(
                 f"unknown force_component {self.force_component!r}; valid: {COMPONENTS}"
             )
         if self.reward not in REWARDS:
             raise HacksawError(f"unknown reward {self.reward!r}; valid: {REWARDS}")
-        steps = self.action_steps
-        if len(steps) < 1 or not all(math.isfinite(s) for s in steps):
-            raise HacksawError(f"action_steps must be finite numbers [N], got {steps!r}")
-        lo, hi = self.target_limits
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise HacksawError(
-                f"target_limits must be (low, high), low < high [N], got {self.target_limits!r}"
-            )
         if not 0.0 <= self.success_fraction <= 1.0:
             raise HacksawError(
                 f"success_fraction must lie in [0, 1], got {self.success_fraction!r}"
@@ -371,41 +326,6 @@ class HacksawConfig:
         if self.sim.scene != "workbench":
             raise HacksawError(f"the hacksaw needs the 'workbench' scene, got {self.sim.scene!r}")
         frame_layout(self.frame_dt, self.window_context, self.spectrogram, causal=True)
-
-    @property
-    def frame_dt(self) -> float:
-        """Robot time of one frame [s] (0.02)."""
-        return self.sim.timestep * self.sim.frame_ticks
-
-    @property
-    def n_actions(self) -> int:
-        """Actions: pairs of steps, (right, left)."""
-        return len(self.action_steps) ** 2
-
-
-class TeachingRun(NamedTuple):
-    """One episode played with the controller on ``F_def`` and a teacher's push (paper IV-B-2).
-
-    Attributes:
-        states: the learner's states ``s_0 .. s_T``, ``float32 [T + 1, 20]``.
-        rewards: ``r_t`` per frame ``[T]`` (frames judged expert-like).
-        terminated: the robot fell after frame ``t`` ``[T]``.
-        truncated: frame ``t`` was the stroke's last ``[T]``.
-        teacher_forces: the teacher's force on each forearm (right, left), world ``[T, 2, 3]`` [N].
-        infos: the environment's ``info`` of each frame.
-    """
-
-    states: np.ndarray
-    rewards: np.ndarray
-    terminated: np.ndarray
-    truncated: np.ndarray
-    teacher_forces: np.ndarray
-    infos: tuple[dict[str, Any], ...]
-
-
-TeacherForce = Callable[[int, np.ndarray], np.ndarray]
-"""``f(frame, state) -> [2, 3]``: the teacher's force on the (right, left) forearm in the coming
-frame, world axes [N], from the frame index and the learner's current 20-D state."""
 
 
 def load_judge(path: str | None = None) -> FrameJudge:
@@ -437,7 +357,7 @@ def load_judge(path: str | None = None) -> FrameJudge:
     return judge
 
 
-class HacksawEnv(gym.Env[np.ndarray, np.int64]):
+class HacksawEnv(base.ToolEnv[HacksawConfig]):
     """A humanoid saws a wooden bar, one push and pull per episode (paper IV-B).
 
     ## Description
@@ -517,7 +437,10 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
     |            |               |                     | instead of loading the classifier   |
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 (gymnasium's convention)
+    error: ClassVar[type[ValueError]] = HacksawError
+    COST_PARTS: ClassVar[tuple[str, ...]] = ("cutting", "synthesis", "window", "judge")
+    """``cutting`` (the saw's tick callback), ``synthesis`` (the frame's audio), ``window``
+    (its spectrogram image), ``judge`` (classifier or oracle): see :meth:`frame_costs`."""
 
     def __init__(
         self,
@@ -525,58 +448,22 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
         judge: FrameJudge | None = None,
         render_mode: str | None = None,
     ) -> None:
-        if render_mode is not None:
-            raise HacksawError(
-                f"HacksawEnv does not render; render_mode must be None, got {render_mode!r}"
-            )
+        self._check_render_mode(render_mode)
         if judge is not None and not isinstance(judge, FrameJudge):
             raise HacksawError(
                 f"judge must have judge(windows) -> bool [N], got {type(judge).__name__}"
             )
         self.config = c = config if config is not None else HacksawConfig()
-        self.render_mode = None
         self.plan = stroke_plan(c.stroke, c.sim.scene)
         self.sim = ToolSim(c.sim, plan=self.plan)
         self.saw = SawProcess(c.saw)
         self.saw.bind(self.sim.model)
-        self.sim.add_tick_callback(self._saw_tick)
-        self.sim.add_tick_callback(self._teacher_tick)
-        self._learn_controller = self.sim.controller
-        rot = np.empty(9)
-        mujoco.mju_quat2Mat(rot, np.asarray(self.plan.tool_pose[0, 3:], dtype=float))
-        axis = rot.reshape(3, 3)[:, 0].copy()
-        axis[2] = 0.0  # as sawing_stroke: the tool's x axis on the floor
-        self._stroke_dir = axis / np.linalg.norm(axis)
-        self._teach_ctrl: RealTimeController | None = None
-        model = self.sim.model
-        ids = []
-        for name in c.teacher_bodies:
-            i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-            if i < 0:
-                arms = sorted(
-                    n
-                    for n in (
-                        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, j)
-                        for j in range(model.nbody)
-                    )
-                    if n and "arm" in n
-                )
-                raise HacksawError(f"no body {name!r} for the teacher; arm bodies: {arms}")
-            ids.append(i)
-        self._teacher_ids = np.array(ids)
-        self._teacher_force = np.zeros((2, 3))
-        self._teaching = False
+        self._setup(self.saw.tick)
 
         self._judge = judge
         if judge is not None:
             self._check_judge_frames(judge)
         self._component = 1 if c.force_component == "press" else 0
-        self._steps = np.asarray(c.action_steps, dtype=float)
-        self.action_space = spaces.Discrete(c.n_actions)
-        bound = np.array([c.force_bound] * 4 + [c.velocity_bound], dtype=np.float32)
-        high = np.tile(bound, HISTORY)
-        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
-
         self._layout = frame_layout(c.frame_dt, c.window_context, c.spectrogram, causal=True)
         ticks = self.sim.config.frame_ticks
         self._tick_samples = c.sim.timestep * SAMPLE_RATE
@@ -587,10 +474,6 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
                 f"audio samples at {SAMPLE_RATE} Hz"
             )
 
-        self._history = np.zeros((HISTORY, N_FEATURES), dtype=np.float32)
-        self._offset = np.zeros(2)
-        self._over = True
-        self._frame_index = 0
         self._synth: Synthesizer | None = None
         self._audio: list[np.ndarray] = []
         self._pre_roll = 0
@@ -600,27 +483,12 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
         self._ep_regimes = np.zeros(len(REGIMES))
         self._ep_chip = [0.0, 0]
         self._fresh_cut = False
-        self._cost = dict.fromkeys(
-            ("physics_control", "cutting", "synthesis", "window", "judge"), 0.0
-        )
-        self._cost_frames = 0
-        self._tick_cost = 0.0
 
     # ---------------------------------------------------------------- properties
-    @property
-    def max_episode_steps(self) -> int:
-        """Frames after which the environment truncates an episode itself."""
-        return self.config.n_frames
-
     @property
     def judge(self) -> FrameJudge | None:
         """The sound judge (None until the first reset with ``reward="classifier"``)."""
         return self._judge
-
-    @property
-    def target(self) -> np.ndarray:
-        """Current target of the changed component per hand (right, left) ``[2]`` [N]."""
-        return self._fdef_component(float(self.sim.data.time)) + self._offset
 
     def recording(self) -> tuple[np.ndarray, int]:
         """This episode's audio so far and the sample where frame 0 starts (the pre-roll's length).
@@ -631,64 +499,7 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
         audio = np.concatenate(self._audio) if self._audio else np.zeros(0, np.float32)
         return audio, self._pre_roll
 
-    def frame_costs(self) -> dict[str, float]:
-        """Mean wall time per frame of each part since the environment was made [ms].
-
-        (Or since :meth:`reset_frame_costs`.)
-
-        ``physics_control`` (controller ticks and ``mj_step``), ``cutting`` (the saw's tick
-        callback), ``synthesis`` (the frame's audio), ``window`` (its spectrogram image),
-        ``judge`` (classifier or oracle), ``total``; ``frames`` = frames measured.
-        """
-        n = max(self._cost_frames, 1)
-        out = {f"{k}_ms": 1e3 * v / n for k, v in self._cost.items()}
-        out["total_ms"] = sum(out.values())
-        out["frames"] = float(self._cost_frames)
-        return out
-
-    def reset_frame_costs(self) -> None:
-        """Start :meth:`frame_costs` afresh (e.g. after warm-up frames)."""
-        self._cost = dict.fromkeys(self._cost, 0.0)
-        self._cost_frames = 0
-
-    # ---------------------------------------------------------------- callbacks
-    def _saw_tick(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        t0 = time.perf_counter()
-        self.saw.tick(model, data)
-        self._tick_cost += time.perf_counter() - t0
-
-    def _teacher_tick(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        if self._teaching:
-            data.xfrc_applied[self._teacher_ids, :3] = self._teacher_force
-
     # ---------------------------------------------------------------- episode
-    def _fdef_tool(self, t: float) -> np.ndarray:
-        """``F_def`` at ``t`` per hand as the stroke defines it, (push/pull, press) ``[2, 2]`` [N].
-
-        :func:`~latr.robot.motion.sawing_stroke` makes ``F_def`` of a press along world z and a
-        drive along the (horizontal) stroke direction; these are its tool-frame components
-        for the level blade (the controller maps them on the tool's current axes).
-        """
-        f = self.sim.controller.sampler.f_def(t)
-        return np.stack([f @ self._stroke_dir, f[:, 2]], axis=1)
-
-    def _fdef_component(self, t: float) -> np.ndarray:
-        return self._fdef_tool(t)[:, self._component]
-
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Start a stroke (see the class docstring, Starting State).
-
-        Returns:
-            The state ``float32 [20]`` and ``info`` (``frame`` 0, ``depth``, ``fresh_cut``).
-
-        Raises:
-            HacksawError: ``reward="classifier"`` and the classifier or its weights are missing.
-        """
-        super().reset(seed=seed)
-        return self._start(teaching=False)
-
     def _start(self, teaching: bool) -> tuple[np.ndarray, dict[str, Any]]:
         c = self.config
         if c.reward == "classifier" and self._judge is None:
@@ -697,12 +508,7 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
         rng = self.np_random
         self._fresh_cut = c.keep_kerf and self.saw.depth >= c.fresh_cut_depth
         self.saw.reset(keep_kerf=c.keep_kerf and not self._fresh_cut)  # before ToolSim.reset
-        self._teaching = False
-        self._teacher_force[:] = 0.0
-        self.sim.controller = self._controller(teaching)
-        obs = self.sim.reset(seed=int(rng.integers(2**31)))
-        if teaching:
-            self.sim.use_default_forces()
+        obs = self._restart_sim(teaching)
         self.saw.trace_start()
         synth = SynthConfig.sample(rng, c.sound_ranges) if c.randomize_sound else SynthConfig()
         self._synth = Synthesizer(synth, rng)
@@ -710,24 +516,11 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
         self._audio = [pre]
         self._pre_roll = pre.size
         self._depth0 = self.saw.depth
-        self._offset = np.zeros(2)
-        self._frame_index = 0
         self._judged, self._oracle = [], []
         self._ep_regimes = np.zeros(len(REGIMES))
         self._ep_chip = [0.0, 0]
-        self._history[:] = self._features(obs)
-        self._over = False
         info = {"frame": 0, "depth": self.saw.depth, "fresh_cut": bool(self._fresh_cut)}
-        return self._state(), info
-
-    def _controller(self, teaching: bool) -> RealTimeController:
-        if not teaching or self.config.teach_controller is None:
-            return self._learn_controller
-        if self._teach_ctrl is None:
-            self._teach_ctrl = RealTimeController(
-                self.sim.model, self.plan, self.config.teach_controller
-            )
-        return self._teach_ctrl
+        return self._begin(obs), info
 
     def _check_judge_frames(self, judge: FrameJudge) -> None:
         frames = getattr(judge, "frames", None)
@@ -766,50 +559,9 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
         )
 
     # ---------------------------------------------------------------- stepping
-    def step(
-        self, action: int | np.integer
-    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Change the targets by ``action`` and run one frame (see the class docstring).
-
-        Raises:
-            ResetNeeded: before ``reset`` or after the episode ended.
-            HacksawError: an action outside ``Discrete(25)``.
-        """
-        self._check_running("step")
-        n = self.config.n_actions
-        try:
-            a = operator.index(action)
-        except TypeError:
-            a = -1
-        if isinstance(action, bool) or not 0 <= a < n:
-            raise HacksawError(f"action must be an int in [0, {n}), got {action!r}")
-        right, left = divmod(a, len(self._steps))
-        return self._frame(delta=self._steps[[right, left]])
-
-    def step_target(
-        self, target: np.ndarray
-    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Run one frame with the changed component's target set to ``target`` (scripted strokes).
-
-        Args:
-            target: per hand (right, left) ``[2]`` [N], clamped to ``target_limits``.
-        """
-        self._check_running("step_target")
-        t = np.asarray(target, dtype=float)
-        if t.shape != (2,) or not np.isfinite(t).all():
-            raise HacksawError(f"target must be 2 finite forces (right, left) [N], got {target!r}")
-        return self._frame(target=t)
-
-    def _check_running(self, what: str) -> None:
-        if self._over:
-            raise ResetNeeded(
-                f"HacksawEnv.{what}() called before reset() or after the episode ended "
-                "(terminated or truncated); call reset() first"
-            )
-
     def _frame(
         self, delta: np.ndarray | None = None, target: np.ndarray | None = None
-    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+    ) -> base.Step:
         """Run one frame and judge it.
 
         The changed component's target moves by ``delta`` or is set to ``target`` per hand [N];
@@ -817,28 +569,9 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
         frame's middle.
         """
         c, sim = self.config, self.sim
-        t_mid = float(sim.data.time) + 0.5 * c.frame_dt
-        fdef = self._fdef_tool(t_mid)
-        lo, hi = c.target_limits
-        if delta is None and target is None:  # teaching: the controller tracks F_def
-            target = fdef[:, self._component].copy()
-            clamped = False
-        else:
-            if target is not None:
-                wanted = target
-            else:
-                assert delta is not None
-                wanted = fdef[:, self._component] + self._offset + delta
-            target = np.clip(wanted, lo, hi)
-            clamped = bool(np.any(target != wanted))
-            self._offset = target - fdef[:, self._component]
-            f_ref = fdef.copy()
-            f_ref[:, self._component] = target
-            sim.set_target_forces(f_ref)
+        target, clamped = self._apply_target(delta, target)
         self.saw.trace_start()
-        self._tick_cost = 0.0
-        t0 = time.perf_counter()
-        obs = sim.step_frame()
+        obs = self._step_sim()
         t1 = time.perf_counter()
         trace, regimes = self.saw.trace(), self.saw.regimes()
         assert self._synth is not None
@@ -862,14 +595,10 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
         t4 = time.perf_counter()
         fell = bool(obs.fallen)
         judged = judged and not fell
-        self._cost["physics_control"] += (t1 - t0) - self._tick_cost
-        self._cost["cutting"] += self._tick_cost
         self._cost["synthesis"] += t2 - t1
         self._cost["window"] += t3 - t2
         self._cost["judge"] += t4 - t3
-        self._cost_frames += 1
 
-        self._frame_index += 1
         self._judged.append(judged)
         self._oracle.append(verdict.good and not fell)
         n = len(trace.velocity)
@@ -877,31 +606,25 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
         sliding = ~trace.stuck
         self._ep_chip[0] += float(trace.chip[sliding].sum())
         self._ep_chip[1] += int(sliding.sum())
-        self._history = np.roll(self._history, -1, axis=0)
-        self._history[-1] = self._features(obs)
+        terminated, truncated = self._advance(obs)
 
         reward_judged = 1.0 if judged else 0.0
         reward_fall = -c.fall_penalty if fell else 0.0
-        terminated = fell
-        truncated = not fell and self._frame_index >= c.n_frames
-        info: dict[str, Any] = {
-            "frame": self._frame_index,
-            "target": target.copy(),
-            "clamped": clamped,
-            "judged": judged,
-            "oracle": verdict.good and not fell,
-            "reward_judged": reward_judged,
-            "reward_fall": reward_fall,
-            "chip": verdict.chip,
-            "speed": verdict.speed,
-            "regimes": dict(zip(REGIMES, verdict.regimes.tolist(), strict=True)),
-            "depth": self.saw.depth,
-            "depth_gain": self.saw.depth - self._depth0,
-            "fell": fell,
-            "fall_reason": sim.fall_reason,
-        }
+        info = self._info(
+            target,
+            clamped,
+            fell,
+            judged=judged,
+            oracle=verdict.good and not fell,
+            reward_judged=reward_judged,
+            reward_fall=reward_fall,
+            chip=verdict.chip,
+            speed=verdict.speed,
+            regimes=dict(zip(REGIMES, verdict.regimes.tolist(), strict=True)),
+            depth=self.saw.depth,
+            depth_gain=self.saw.depth - self._depth0,
+        )
         if terminated or truncated:
-            self._over = True
             info["stroke"] = self._summary(fell)
             info["is_success"] = bool(
                 not fell and sum(self._judged) >= c.success_fraction * c.n_frames
@@ -931,16 +654,6 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
             start=audio.size - self._layout.frame,
         )
         return images[0]
-
-    def _features(self, obs: FrameObservation) -> np.ndarray:
-        c = self.config
-        f = obs.hand_force  # [2, 2]: (right, left) x (push/pull, press)
-        x = np.array([f[0, 0], f[0, 1], f[1, 0], f[1, 1], obs.tool_velocity], dtype=np.float32)
-        bound = np.array([c.force_bound] * 4 + [c.velocity_bound], dtype=np.float32)
-        return np.clip(x, -bound, bound)
-
-    def _state(self) -> np.ndarray:
-        return self._history.reshape(-1).copy()
 
     def _summary(self, fell: bool) -> dict[str, Any]:
         ticks = max(float(self._ep_regimes.sum()), 1.0)
@@ -982,41 +695,7 @@ class HacksawEnv(gym.Env[np.ndarray, np.int64]):
         Raises:
             HacksawError: a teacher force that is not finite ``[2, 3]``.
         """
-        gym.Env.reset(self, seed=seed)
-        state, _ = self._start(teaching=True)
-        states, rewards, terms, truncs, forces, infos = [state], [], [], [], [], []
-        try:
-            for k in range(self.config.n_frames):
-                f = np.asarray(teacher_force(k, states[-1].copy()), dtype=float)
-                if f.shape != (2, 3) or not np.isfinite(f).all():
-                    raise HacksawError(
-                        f"the teacher's force must be finite [2, 3] (right, left) x (x, y, z) "
-                        f"[N], got {f!r}"
-                    )
-                self._teacher_force[:] = f
-                self._teaching = True
-                state, reward, term, trunc, info = self._frame(None)
-                states.append(state)
-                rewards.append(reward)
-                terms.append(term)
-                truncs.append(trunc)
-                forces.append(f)
-                infos.append(info)
-                if term or trunc:
-                    break
-        finally:
-            self._teaching = False
-            self._teacher_force[:] = 0.0
-            self.sim.data.xfrc_applied[self._teacher_ids, :] = 0.0
-            self._over = True
-        return TeachingRun(
-            states=np.array(states, dtype=np.float32),
-            rewards=np.array(rewards, dtype=float),
-            terminated=np.array(terms, dtype=bool),
-            truncated=np.array(truncs, dtype=bool),
-            teacher_forces=np.array(forces, dtype=float).reshape(-1, 2, 3),
-            infos=tuple(infos),
-        )
+        return self._run_teaching(teacher_force, seed)
 
 
 __all__ = [

@@ -40,34 +40,24 @@ operating the planer"): :meth:`KannaEnv.run_teaching` plays an episode with the 
 from __future__ import annotations
 
 import math
-import operator
-import time
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
-import gymnasium as gym
 import mujoco
 import numpy as np
-from gymnasium import spaces
-from gymnasium.error import ResetNeeded
 
-from latr.envs.tools.hacksaw import (
-    FEATURES,
-    HISTORY,
-    N_FEATURES,
-    TeacherForce,
-    TeachingRun,
-)
-from latr.robot import humanoid, motion
-from latr.robot.control import ControllerConfig, RealTimeController
+from latr.envs.tools import base
+from latr.envs.tools.base import FEATURES, HISTORY, N_FEATURES, TeacherForce, TeachingRun
+from latr.robot import motion
+from latr.robot.control import ControllerConfig
 from latr.robot.processes.planer import (
     PlanerConfig,
     PlanerProcess,
     PlanerRegime,
     PlanerSummary,
 )
-from latr.robot.sim import FrameObservation, SimConfig, ToolSim
+from latr.robot.sim import SimConfig, ToolSim
 from latr.robot.types import MotionPlan
 
 REGIMES = tuple(r.name.lower() for r in PlanerRegime)
@@ -102,14 +92,7 @@ class KannaMotion:
     """Settings of the full-body IK and torque distribution."""
 
     def __post_init__(self) -> None:
-        for name in ("stroke_length", "duration", "press_force", "drive_force"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise KannaError(f"KannaMotion.{name} must be finite and >= 0, got {value!r}")
-        if self.duration <= 0 or self.stroke_length <= 0:
-            raise KannaError("KannaMotion.duration and stroke_length must be > 0")
-        if not (isinstance(self.n_samples, int) and self.n_samples >= 4):
-            raise KannaError(f"KannaMotion.n_samples must be an int >= 4, got {self.n_samples!r}")
+        base.check_motion(self, KannaError)
 
 
 @lru_cache(maxsize=8)
@@ -127,11 +110,7 @@ def stroke_plan(
     Raises:
         latr.robot.motion.MotionError: the stroke is beyond the robot.
     """
-    model = humanoid.load_model(scene)
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
-    mujoco.mj_forward(model, data)
-    start = motion.tool_pose(model, data)
+    model, start = base.stand_tool_pose(scene)
     rot = np.empty(9)
     mujoco.mju_quat2Mat(rot, start[3:])
     yaw = math.atan2(rot[3], rot[0])
@@ -149,12 +128,7 @@ def stroke_plan(
     poses = poses[: n + 1].copy()  # the pull and its end (the return's first sample, at -L)
     f_def = f_def[: n + 1].copy()
     f_def[n, :, 2] = f_def[0, :, 2]  # still pressed at the pull's end
-    plan = motion.generate_motion(
-        model, poses, f_def, stroke.duration / stroke.n_samples, stroke.motion
-    )
-    for array in (plan.qpos, plan.tool_pose, plan.hand_pos, plan.f_def):
-        array.setflags(write=False)
-    return plan
+    return base.frozen_plan(model, poses, f_def, stroke)
 
 
 @dataclass(frozen=True)
@@ -236,12 +210,8 @@ def expert_verdict(
     return StrokeVerdict(not failures, tuple(failures))
 
 
-def _teach_controller() -> ControllerConfig:
-    return ControllerConfig(admittance_stiffness=(200.0, 400.0, 3000.0))
-
-
 @dataclass(frozen=True)
-class KannaConfig:
+class KannaConfig(base.FrameConfig):
     """Everything the kanna environment needs; the choices the paper leaves open are here."""
 
     n_frames: int = 60
@@ -267,7 +237,7 @@ class KannaConfig:
     """Reward at the last frame of a failed stroke, a fall included (paper IV-C-1: -1)."""
     teacher_bodies: tuple[str, str] = ("rarm_link2", "larm_link2")
     """Bodies a teacher pushes on (right, left): the upper arms (paper IV-C-1, Fig. 10)."""
-    teach_controller: ControllerConfig | None = field(default_factory=_teach_controller)
+    teach_controller: ControllerConfig | None = field(default_factory=base.teaching_controller)
     """Controller while teaching; None: the learning one. Default: as the hacksaw's, a stiff
     press impedance (3 kN/m), so that the teacher's push reaches the board."""
     force_bound: float = 200.0
@@ -276,18 +246,7 @@ class KannaConfig:
     """Bound of the velocity feature in the observation space [m/s] (values are clipped)."""
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.n_frames, int) and self.n_frames >= 1):
-            raise KannaError(f"n_frames must be an int >= 1, got {self.n_frames!r}")
-        steps = self.action_steps
-        if len(steps) < 1 or not all(
-            isinstance(s, int | float) and math.isfinite(s) for s in steps
-        ):
-            raise KannaError(f"action_steps must be finite numbers [N], got {steps!r}")
-        lo, hi = self.target_limits
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise KannaError(
-                f"target_limits must be (low, high), low < high [N], got {self.target_limits!r}"
-            )
+        base.check_config(self, KannaError)
         if not (math.isfinite(self.reward_success) and math.isfinite(self.reward_failure)):
             raise KannaError("reward_success and reward_failure must be finite")
         if self.reward_success <= self.reward_failure:
@@ -300,18 +259,8 @@ class KannaConfig:
         if not (self.force_bound > 0 and self.velocity_bound > 0):
             raise KannaError("force_bound and velocity_bound must be > 0")
 
-    @property
-    def frame_dt(self) -> float:
-        """Robot time of one frame [s] (0.02)."""
-        return self.sim.timestep * self.sim.frame_ticks
 
-    @property
-    def n_actions(self) -> int:
-        """Actions: pairs of steps, (right, left)."""
-        return len(self.action_steps) ** 2
-
-
-class KannaEnv(gym.Env[np.ndarray, np.int64]):
+class KannaEnv(base.ToolEnv[KannaConfig]):
     """A humanoid planes the edge of a board with a kanna, one pull per episode (paper IV-C).
 
     ## Description
@@ -367,239 +316,54 @@ class KannaEnv(gym.Env[np.ndarray, np.int64]):
     (the missed criteria) and ``is_success``.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 (gymnasium's convention)
+    error: ClassVar[type[ValueError]] = KannaError
+    COST_PARTS: ClassVar[tuple[str, ...]] = ("planer",)
+    """``planer``: the process model's tick callback (see :meth:`frame_costs`)."""
 
     def __init__(self, config: KannaConfig | None = None, render_mode: str | None = None) -> None:
-        if render_mode is not None:
-            raise KannaError(
-                f"KannaEnv does not render; render_mode must be None, got {render_mode!r}"
-            )
+        self._check_render_mode(render_mode)
         self.config = c = config if config is not None else KannaConfig()
-        self.render_mode = None
         self.plan = stroke_plan(c.stroke, c.sim.scene, c.planer.board_top)
         self.sim = ToolSim(c.sim, plan=self.plan)
         self.kanna = PlanerProcess(c.planer)
         self.kanna.bind(self.sim.model)
-        self.sim.add_tick_callback(self._kanna_tick)
-        self.sim.add_tick_callback(self._teacher_tick)
-        self._learn_controller = self.sim.controller
-        self._teach_ctrl: RealTimeController | None = None
-        rot = np.empty(9)
-        mujoco.mju_quat2Mat(rot, np.asarray(self.plan.tool_pose[0, 3:], dtype=float))
-        axis = rot.reshape(3, 3)[:, 0].copy()
-        axis[2] = 0.0
-        self._stroke_dir = axis / np.linalg.norm(axis)
-        model = self.sim.model
-        ids = []
-        for name in c.teacher_bodies:
-            i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-            if i < 0:
-                arms = sorted(
-                    n
-                    for n in (
-                        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, j)
-                        for j in range(model.nbody)
-                    )
-                    if n and "arm" in n
-                )
-                raise KannaError(f"no body {name!r} for the teacher; arm bodies: {arms}")
-            ids.append(i)
-        self._teacher_ids = np.array(ids)
-        self._teacher_force = np.zeros((2, 3))
-        self._teaching = False
-
-        self._steps = np.asarray(c.action_steps, dtype=float)
-        self.action_space = spaces.Discrete(c.n_actions)
-        bound = np.array([c.force_bound] * 4 + [c.velocity_bound], dtype=np.float32)
-        self.observation_space = spaces.Box(
-            -np.tile(bound, HISTORY), np.tile(bound, HISTORY), dtype=np.float32
-        )
-        self._history = np.zeros((HISTORY, N_FEATURES), dtype=np.float32)
-        self._offset = np.zeros(2)
-        self._over = True
-        self._frame_index = 0
+        self._setup(self.kanna.tick)
         self._volume0 = 0.0
-        self._cost = dict.fromkeys(("physics_control", "planer"), 0.0)
-        self._cost_frames = 0
-        self._tick_cost = 0.0
-
-    # ---------------------------------------------------------------- properties
-    @property
-    def max_episode_steps(self) -> int:
-        """Frames after which the environment truncates an episode itself."""
-        return self.config.n_frames
-
-    @property
-    def target(self) -> np.ndarray:
-        """Current press target per hand (right, left) ``[2]`` [N]."""
-        return self._fdef_tool(float(self.sim.data.time))[:, 1] + self._offset
-
-    def frame_costs(self) -> dict[str, float]:
-        """Mean wall time per frame since the environment was made (or :meth:`reset_frame_costs`).
-
-        ``physics_control_ms`` (controller ticks and ``mj_step``), ``planer_ms`` (the process
-        model's tick callback), ``total_ms``; ``frames`` = frames measured.
-        """
-        n = max(self._cost_frames, 1)
-        out = {f"{k}_ms": 1e3 * v / n for k, v in self._cost.items()}
-        out["total_ms"] = sum(out.values())
-        out["frames"] = float(self._cost_frames)
-        return out
-
-    def reset_frame_costs(self) -> None:
-        """Start :meth:`frame_costs` afresh."""
-        self._cost = dict.fromkeys(self._cost, 0.0)
-        self._cost_frames = 0
-
-    # ---------------------------------------------------------------- callbacks
-    def _kanna_tick(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        t0 = time.perf_counter()
-        self.kanna.tick(model, data)
-        self._tick_cost += time.perf_counter() - t0
-
-    def _teacher_tick(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        if self._teaching:
-            data.xfrc_applied[self._teacher_ids, :3] = self._teacher_force
 
     # ---------------------------------------------------------------- episode
-    def _fdef_tool(self, t: float) -> np.ndarray:
-        """``F_def`` at ``t`` per hand, (push/pull, press) ``[2, 2]`` [N] (the level sole's)."""
-        f = self.sim.controller.sampler.f_def(t)
-        return np.stack([f @ self._stroke_dir, f[:, 2]], axis=1)
-
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Start a stroke (see the class docstring, Starting State).
-
-        Returns:
-            The state ``float32 [20]`` and ``info`` (``frame`` 0, ``removed_volume``).
-        """
-        super().reset(seed=seed)
-        return self._start(teaching=False)
-
     def _start(self, teaching: bool) -> tuple[np.ndarray, dict[str, Any]]:
-        c = self.config
-        self.kanna.reset(keep_board=c.keep_board)  # before ToolSim.reset
-        self._teaching = False
-        self._teacher_force[:] = 0.0
-        self.sim.controller = self._controller(teaching)
-        obs = self.sim.reset(seed=int(self.np_random.integers(2**31)))
-        if teaching:
-            self.sim.use_default_forces()
+        self.kanna.reset(keep_board=self.config.keep_board)  # before ToolSim.reset
+        obs = self._restart_sim(teaching)
         self.kanna.trace_start()
         self._volume0 = self.kanna.removed_volume
-        self._offset = np.zeros(2)
-        self._frame_index = 0
-        self._history[:] = self._features(obs)
-        self._over = False
-        return self._state(), {"frame": 0, "removed_volume": self._volume0}
-
-    def _controller(self, teaching: bool) -> RealTimeController:
-        if not teaching or self.config.teach_controller is None:
-            return self._learn_controller
-        if self._teach_ctrl is None:
-            self._teach_ctrl = RealTimeController(
-                self.sim.model, self.plan, self.config.teach_controller
-            )
-        return self._teach_ctrl
-
-    def step(
-        self, action: int | np.integer
-    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Change the press targets by ``action`` and run one frame.
-
-        Raises:
-            ResetNeeded: before ``reset`` or after the episode ended.
-            KannaError: an action outside ``Discrete(25)``.
-        """
-        self._check_running("step")
-        n = self.config.n_actions
-        try:
-            a = operator.index(action)
-        except TypeError:
-            a = -1
-        if isinstance(action, bool) or not 0 <= a < n:
-            raise KannaError(f"action must be an int in [0, {n}), got {action!r}")
-        right, left = divmod(a, len(self._steps))
-        return self._frame(delta=self._steps[[right, left]])
-
-    def step_target(
-        self, target: np.ndarray
-    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Run one frame with the press targets set to ``target`` (scripted strokes).
-
-        Args:
-            target: per hand (right, left) ``[2]`` [N], clamped to ``target_limits``.
-        """
-        self._check_running("step_target")
-        t = np.asarray(target, dtype=float)
-        if t.shape != (2,) or not np.isfinite(t).all():
-            raise KannaError(f"target must be 2 finite forces (right, left) [N], got {target!r}")
-        return self._frame(target=t)
-
-    def _check_running(self, what: str) -> None:
-        if self._over:
-            raise ResetNeeded(
-                f"KannaEnv.{what}() called before reset() or after the episode ended "
-                "(terminated or truncated); call reset() first"
-            )
+        return self._begin(obs), {"frame": 0, "removed_volume": self._volume0}
 
     def _frame(
         self, delta: np.ndarray | None = None, target: np.ndarray | None = None
-    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+    ) -> base.Step:
         """Run one frame; with neither ``delta`` nor ``target`` the controller tracks ``F_def``."""
-        c, sim = self.config, self.sim
-        fdef = self._fdef_tool(float(sim.data.time) + 0.5 * c.frame_dt)
-        lo, hi = c.target_limits
-        if delta is None and target is None:  # teaching: the controller tracks F_def
-            target = fdef[:, 1].copy()
-            clamped = False
-        else:
-            if target is not None:
-                wanted = target
-            else:
-                assert delta is not None
-                wanted = fdef[:, 1] + self._offset + delta
-            target = np.clip(wanted, lo, hi)
-            clamped = bool(np.any(target != wanted))
-            self._offset = target - fdef[:, 1]
-            f_ref = fdef.copy()
-            f_ref[:, 1] = target
-            sim.set_target_forces(f_ref)
+        c = self.config
+        target, clamped = self._apply_target(delta, target)
         n0 = self.kanna.ticks
-        self._tick_cost = 0.0
-        t0 = time.perf_counter()
-        obs = sim.step_frame()
-        t1 = time.perf_counter()
-        self._cost["physics_control"] += (t1 - t0) - self._tick_cost
-        self._cost["planer"] += self._tick_cost
-        self._cost_frames += 1
+        obs = self._step_sim()
         trace = self.kanna.trace()
         regimes, chips = trace.regime[n0:], trace.chip[n0:]
         speeds = np.abs(trace.velocity[n0:])
         shares = np.bincount(regimes, minlength=len(REGIMES))[: len(REGIMES)] / max(len(regimes), 1)
         cutting = chips > 0
         fell = bool(obs.fallen)
-        self._frame_index += 1
-        self._history = np.roll(self._history, -1, axis=0)
-        self._history[-1] = self._features(obs)
-        terminated = fell
-        truncated = not fell and self._frame_index >= c.n_frames
-        info: dict[str, Any] = {
-            "frame": self._frame_index,
-            "target": target.copy(),
-            "clamped": clamped,
-            "chip": float(chips[cutting].mean()) if cutting.any() else 0.0,
-            "speed": float(speeds.mean()) if speeds.size else 0.0,
-            "regimes": dict(zip(REGIMES, shares.tolist(), strict=True)),
-            "reward_verdict": 0.0,
-            "fell": fell,
-            "fall_reason": sim.fall_reason,
-        }
+        terminated, truncated = self._advance(obs)
+        info = self._info(
+            target,
+            clamped,
+            fell,
+            chip=float(chips[cutting].mean()) if cutting.any() else 0.0,
+            speed=float(speeds.mean()) if speeds.size else 0.0,
+            regimes=dict(zip(REGIMES, shares.tolist(), strict=True)),
+            reward_verdict=0.0,
+        )
         reward = 0.0
         if terminated or truncated:
-            self._over = True
             summary = self.kanna.summary()
             verdict = expert_verdict(summary, c.expert, c.stroke.stroke_length, fell)
             reward = c.reward_success if verdict.success else c.reward_failure
@@ -614,16 +378,6 @@ class KannaEnv(gym.Env[np.ndarray, np.int64]):
             info["is_success"] = verdict.success
             info["reward_verdict"] = reward
         return self._state(), reward, terminated, truncated, info
-
-    def _features(self, obs: FrameObservation) -> np.ndarray:
-        c = self.config
-        f = obs.hand_force  # [2, 2]: (right, left) x (push/pull, press)
-        x = np.array([f[0, 0], f[0, 1], f[1, 0], f[1, 1], obs.tool_velocity], dtype=np.float32)
-        bound = np.array([c.force_bound] * 4 + [c.velocity_bound], dtype=np.float32)
-        return np.clip(x, -bound, bound)
-
-    def _state(self) -> np.ndarray:
-        return self._history.reshape(-1).copy()
 
     # ---------------------------------------------------------------- teaching
     def run_teaching(self, teacher_force: TeacherForce, seed: int | None = None) -> TeachingRun:
@@ -643,46 +397,12 @@ class KannaEnv(gym.Env[np.ndarray, np.int64]):
             seed: as for :meth:`reset`.
 
         Returns:
-            :class:`~latr.envs.tools.hacksaw.TeachingRun`.
+            :class:`~latr.envs.tools.base.TeachingRun`.
 
         Raises:
             KannaError: a teacher force that is not finite ``[2, 3]``.
         """
-        gym.Env.reset(self, seed=seed)
-        state, _ = self._start(teaching=True)
-        states, rewards, terms, truncs, forces, infos = [state], [], [], [], [], []
-        try:
-            for k in range(self.config.n_frames):
-                f = np.asarray(teacher_force(k, states[-1].copy()), dtype=float)
-                if f.shape != (2, 3) or not np.isfinite(f).all():
-                    raise KannaError(
-                        f"the teacher's force must be finite [2, 3] (right, left) x (x, y, z) "
-                        f"[N], got {f!r}"
-                    )
-                self._teacher_force[:] = f
-                self._teaching = True
-                state, reward, term, trunc, info = self._frame(None)
-                states.append(state)
-                rewards.append(reward)
-                terms.append(term)
-                truncs.append(trunc)
-                forces.append(f)
-                infos.append(info)
-                if term or trunc:
-                    break
-        finally:
-            self._teaching = False
-            self._teacher_force[:] = 0.0
-            self.sim.data.xfrc_applied[self._teacher_ids, :] = 0.0
-            self._over = True
-        return TeachingRun(
-            states=np.array(states, dtype=np.float32),
-            rewards=np.array(rewards, dtype=float),
-            terminated=np.array(terms, dtype=bool),
-            truncated=np.array(truncs, dtype=bool),
-            teacher_forces=np.array(forces, dtype=float).reshape(-1, 2, 3),
-            infos=tuple(infos),
-        )
+        return self._run_teaching(teacher_force, seed)
 
 
 __all__ = [

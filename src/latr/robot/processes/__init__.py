@@ -4,6 +4,8 @@ A process model runs in :meth:`latr.robot.sim.ToolSim.add_tick_callback` (every 
 before ``mj_step``) and writes the process forces on the tool body (``data.xfrc_applied``), so
 that the wrist F/T sensors measure them like any contact force.
 
+- :mod:`latr.robot.processes.common`: what the models share (scene look-ups, the work
+  piece's contact, the tool's force, :class:`~latr.robot.processes.common.ToolProcess`).
 - :mod:`latr.robot.processes.saw`: hacksaw on a softwood bar (chip formation, friction,
   skating, binding, stick-slip, kerf depth), with the per-tick :class:`SawTrace` a sound
   synthesiser needs.

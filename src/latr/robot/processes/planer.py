@@ -76,10 +76,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import mujoco
 import numpy as np
+
+from latr.robot.processes import common
 
 GRAINS = ("with", "against")
 """Valid values of :attr:`PlanerConfig.grain`."""
@@ -465,36 +467,27 @@ class PlanerStep(NamedTuple):
 
 
 # -------------------------------------------------------------------- MuJoCo wrapper
-class PlanerProcess:
+class PlanerProcess(common.ToolProcess):
     """The kanna's shaving as a ToolSim tick callback; tracks the board's surface and a trace.
 
     Args:
         config: planer parameters (default :class:`PlanerConfig`).
     """
 
+    error: ClassVar[type[ValueError]] = PlanerError
+
     def __init__(self, config: PlanerConfig | None = None) -> None:
-        self.config = config or PlanerConfig()
-        c = self.config
-        k = c.profile_bins
-        self.bin_width = c.board_length / k
-        """Length of a profile bin along the board [m]."""
+        self.config = c = config or PlanerConfig()
         self.board_start = c.board_center[0] - c.board_half_size[0]
         """World x of the board's near end [m]."""
-        self.bin_x = self.board_start + (np.arange(k) + 0.5) * self.bin_width
-        """World x of the bin centres ``[K]`` [m]."""
-        self.profile = np.zeros(k)
-        """Depth removed below the original edge in each bin ``[K]`` [m]."""
-        self._model: mujoco.MjModel | None = None
+        super().__init__(self.board_start, c.board_length, c.profile_bins)  # depth planed per bin
         self._ids: tuple[int, int, int, int] = (-1, -1, -1, -1)
         self._grips = np.zeros((2, 3))
         self._sensor: tuple[list[int], list[int]] = ([], [])
         self._load = np.zeros((2, 3))
         self._weight_arm = 0.0
         self._weight = 0.0
-        self._applied = np.zeros(6)
-        self._last_time = -math.inf
         self._last_mouth: float | None = None
-        self._dt = 0.002
         self._log: dict[str, list[float]] = {}
         self.reset()
 
@@ -549,34 +542,16 @@ class PlanerProcess:
                 the scene's board does not match ``board_center``/``board_half_size``.
         """
         c = self.config
-
-        def lookup(kind: mujoco.mjtObj, name: str, what: str, count: int) -> int:
-            i = mujoco.mj_name2id(model, kind, name)
-            if i < 0:
-                names = [mujoco.mj_id2name(model, kind, j) for j in range(count)]
-                valid = sorted(n for n in names if n)
-                raise PlanerError(f"no {what} {name!r} in the model; valid {what}s: {valid}")
-            return int(i)
-
-        tool = lookup(mujoco.mjtObj.mjOBJ_BODY, c.tool_body, "body", model.nbody)
-        site = lookup(mujoco.mjtObj.mjOBJ_SITE, c.mouth_site, "site", model.nsite)
-        sole = lookup(mujoco.mjtObj.mjOBJ_GEOM, c.sole_geom, "geom", model.ngeom)
-        board = lookup(mujoco.mjtObj.mjOBJ_GEOM, c.board_geom, "geom", model.ngeom)
-        grips = [lookup(mujoco.mjtObj.mjOBJ_SITE, g, "site", model.nsite) for g in c.grip_sites]
+        obj = mujoco.mjtObj
+        tool = common.lookup(model, obj.mjOBJ_BODY, c.tool_body, PlanerError)
+        site = common.lookup(model, obj.mjOBJ_SITE, c.mouth_site, PlanerError)
+        sole = common.lookup(model, obj.mjOBJ_GEOM, c.sole_geom, PlanerError)
+        board = common.lookup(model, obj.mjOBJ_GEOM, c.board_geom, PlanerError)
+        grips = [common.lookup(model, obj.mjOBJ_SITE, g, PlanerError) for g in c.grip_sites]
         for sensor in ("rwrist_force", "lwrist_force"):
-            lookup(mujoco.mjtObj.mjOBJ_SENSOR, sensor, "sensor", model.nsensor)
-        scratch = mujoco.MjData(model)
-        mujoco.mj_kinematics(model, scratch)
-        pos, size = scratch.geom_xpos[board], model.geom_size[board]
-        if model.geom_type[board] != mujoco.mjtGeom.mjGEOM_BOX or not (
-            np.allclose(pos, c.board_center, atol=1e-3)
-            and np.allclose(size, c.board_half_size, atol=1e-3)
-        ):
-            raise PlanerError(
-                f"the scene's {c.board_geom!r} geom (centre {np.round(pos, 4).tolist()}, half "
-                f"size {np.round(size, 4).tolist()}) does not match PlanerConfig(board_center="
-                f"{c.board_center}, board_half_size={c.board_half_size}); set them alike"
-            )
+            common.lookup(model, obj.mjOBJ_SENSOR, sensor, PlanerError)
+        fields = ("PlanerConfig", "board_center", "board_half_size")
+        common.check_box(model, board, c.board_center, c.board_half_size, PlanerError, fields)
         # grips in the tool frame (mouth = origin): site positions relative to the mouth site
         rot_site = model.site_quat[site]
         mat = np.empty(9)
@@ -604,33 +579,16 @@ class PlanerProcess:
         g = model.opt.gravity.copy()
         self._load = np.stack([(m_h + s * mass) * g for m_h, s in zip(hands, share, strict=True)])
         self._sensor = (adr, ssite)
-        model.geom_priority[board] = max(int(model.geom_priority[sole]) + 1, 1)
-        model.geom_condim[board] = 1
+        common.own_contact(model, board, sole)
         self._model = model
         self._ids = (tool, site, sole, board)
         self._dt = float(model.opt.timestep)
 
-    def attach(self, sim: object) -> None:
-        """Bind to ``sim.model`` and register :meth:`tick` with ``sim.add_tick_callback``.
-
-        Args:
-            sim: a :class:`latr.robot.sim.ToolSim` of the ``planer`` scene.
-        """
-        model = getattr(sim, "model", None)
-        add = getattr(sim, "add_tick_callback", None)
-        if not isinstance(model, mujoco.MjModel) or add is None:
-            raise PlanerError("attach() needs a ToolSim (with .model and .add_tick_callback)")
-        self.bind(model)
-        add(self.tick)
-
     def _in_contact(self, data: mujoco.MjData) -> bool:
-        n = data.ncon
-        if n == 0:
+        if data.ncon == 0:
             return False
         _, _, sole, board = self._ids
-        g = data.contact.geom[:n]
-        pair = ((g[:, 0] == sole) & (g[:, 1] == board)) | ((g[:, 0] == board) & (g[:, 1] == sole))
-        return bool(pair.any())
+        return bool(common.contact_pairs(data, sole, board).any())
 
     def _reactions(self, data: mujoco.MjData, rot: np.ndarray) -> np.ndarray:
         """Load-compensated wrist reactions in the tool frame, (x, z) per hand ``[2, 2]`` [N]."""
@@ -649,16 +607,10 @@ class PlanerProcess:
         if self._model is not model:
             self.bind(model)
         tool, site, _, _ = self._ids
-        t = float(data.time)
-        if t < self._last_time:  # the simulator was reset (mj_resetData cleared xfrc_applied)
-            self._applied[:] = 0.0
+        if self._rewound(data):
             self._last_mouth = None
-        self._last_time = t
-        rot = data.site_xmat[site].reshape(3, 3)
-        origin = data.site_xpos[site].copy()
-        v6 = np.zeros(6)
-        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site, v6, 0)
-        velocity = float(v6[3:] @ rot[:, 0])
+        rot, origin, linear = common.site_motion(model, data, site)
+        velocity = float(linear @ rot[:, 0])
         contact = self._in_contact(data)
         if contact:
             r = self._reactions(data, rot)
@@ -687,8 +639,7 @@ class PlanerProcess:
                 a[0] * fx[1] - a[1] * fx[0] + ox * fz[1] - oy * fz[0],
             ]
         )
-        data.xfrc_applied[tool] += new - self._applied
-        self._applied = new
+        self._apply(data, tool, new)
 
     def step(
         self,

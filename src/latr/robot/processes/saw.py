@@ -78,10 +78,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import mujoco
 import numpy as np
+
+from latr.robot.processes import common
 
 _INCH = 25.4e-3
 """One inch [m]."""
@@ -607,33 +609,24 @@ class SawStep(NamedTuple):
 
 
 # -------------------------------------------------------------------- MuJoCo wrapper
-class SawProcess:
+class SawProcess(common.ToolProcess):
     """The hacksaw process as a ToolSim tick callback; tracks the kerf and the trace.
 
     Args:
         config: saw parameters (default :class:`SawConfig`).
     """
 
+    error: ClassVar[type[ValueError]] = SawError
+
     def __init__(self, config: SawConfig | None = None) -> None:
-        self.config = config or SawConfig()
-        c = self.config
-        k = c.profile_bins
+        self.config = c = config or SawConfig()
         x0 = c.block_center[0] - c.block_half_size[0]
-        self.bin_width = c.cut_length / k
-        """Length of a profile bin along the cut [m]."""
-        self.bin_x = x0 + (np.arange(k) + 0.5) * self.bin_width
-        """World x of the bin centres ``[K]`` [m]."""
-        self.profile = np.zeros(k)
-        """Kerf depth in each bin ``[K]`` [m]."""
+        super().__init__(x0, c.cut_length, c.profile_bins)  # the profile: kerf depth per bin
         self.friction = FrictionState()
-        self._model: mujoco.MjModel | None = None
         self._ids: tuple[int, int, int, int] | None = None
         self._wood_margin = 0.0
-        self._applied = np.zeros(6)
-        self._last_time = -math.inf
         self._log: dict[str, list] = {}
         self._regimes: list[int] = []
-        self._dt = 0.002
         self.reset(keep_kerf=False)
 
     # ---------------------------------------------------------------- state
@@ -700,54 +693,20 @@ class SawProcess:
                 the scene's wood geom does not match ``block_center``/``block_half_size``.
         """
         c = self.config
-
-        def lookup(kind: mujoco.mjtObj, name: str, what: str, count: int) -> int:
-            i = mujoco.mj_name2id(model, kind, name)
-            if i < 0:
-                names = [mujoco.mj_id2name(model, kind, j) for j in range(count)]
-                valid = sorted(n for n in names if n)
-                raise SawError(f"no {what} {name!r} in the model; valid {what}s: {valid}")
-            return int(i)
-
-        tool = lookup(mujoco.mjtObj.mjOBJ_BODY, c.tool_body, "body", model.nbody)
-        site = lookup(mujoco.mjtObj.mjOBJ_SITE, c.edge_site, "site", model.nsite)
-        blade = lookup(mujoco.mjtObj.mjOBJ_GEOM, c.blade_geom, "geom", model.ngeom)
-        wood = lookup(mujoco.mjtObj.mjOBJ_GEOM, c.wood_geom, "geom", model.ngeom)
-        scratch = mujoco.MjData(model)
-        mujoco.mj_kinematics(model, scratch)
-        pos = scratch.geom_xpos[wood]
-        size = model.geom_size[wood]
-        if model.geom_type[wood] != mujoco.mjtGeom.mjGEOM_BOX or not (
-            np.allclose(pos, c.block_center, atol=1e-3)
-            and np.allclose(size, c.block_half_size, atol=1e-3)
-        ):
-            raise SawError(
-                f"the scene's {c.wood_geom!r} geom (centre {np.round(pos, 4).tolist()}, half "
-                f"size {np.round(size, 4).tolist()}) does not match SawConfig(block_center="
-                f"{c.block_center}, block_half_size={c.block_half_size}); set them alike"
-            )
+        obj = mujoco.mjtObj
+        tool = common.lookup(model, obj.mjOBJ_BODY, c.tool_body, SawError)
+        site = common.lookup(model, obj.mjOBJ_SITE, c.edge_site, SawError)
+        blade = common.lookup(model, obj.mjOBJ_GEOM, c.blade_geom, SawError)
+        wood = common.lookup(model, obj.mjOBJ_GEOM, c.wood_geom, SawError)
+        fields = ("SawConfig", "block_center", "block_half_size")
+        common.check_box(model, wood, c.block_center, c.block_half_size, SawError, fields)
         if self._model is not model:
             self._wood_margin = float(model.geom_margin[wood])
-        model.geom_priority[wood] = max(int(model.geom_priority[blade]) + 1, 1)
-        model.geom_condim[wood] = 1
+        common.own_contact(model, wood, blade)
         self._model = model
         self._ids = (tool, site, blade, wood)
         self._dt = float(model.opt.timestep)
         self._sync_margin()
-
-    def attach(self, sim: object) -> None:
-        """Bind to ``sim.model`` and register :meth:`tick` with ``sim.add_tick_callback``.
-
-        Args:
-            sim: a :class:`latr.robot.sim.ToolSim` (anything with ``model`` and
-                ``add_tick_callback``).
-        """
-        model = getattr(sim, "model", None)
-        add = getattr(sim, "add_tick_callback", None)
-        if not isinstance(model, mujoco.MjModel) or add is None:
-            raise SawError("attach() needs a ToolSim (with .model and .add_tick_callback)")
-        self.bind(model)
-        add(self.tick)
 
     def _sync_margin(self) -> None:
         if self._model is None or self._ids is None:
@@ -758,12 +717,9 @@ class SawProcess:
         """Normal force of the blade-wood contacts of the last step [N]."""
         assert self._ids is not None
         _, _, blade, wood = self._ids
-        n = data.ncon
-        if n == 0:
+        if data.ncon == 0:
             return 0.0
-        g = data.contact.geom[:n]
-        pair = ((g[:, 0] == blade) & (g[:, 1] == wood)) | ((g[:, 0] == wood) & (g[:, 1] == blade))
-        sel = np.flatnonzero(pair)
+        sel = np.flatnonzero(common.contact_pairs(data, blade, wood))
         total = 0.0
         f6 = np.zeros(6)
         for i in sel:
@@ -779,17 +735,11 @@ class SawProcess:
             self.bind(model)
         assert self._ids is not None
         tool, site, _, _ = self._ids
-        t = float(data.time)
-        if t < self._last_time:  # the simulator was reset (mj_resetData cleared xfrc_applied)
-            self._applied[:] = 0.0
+        if self._rewound(data):
             self.friction = FrictionState()
-        self._last_time = t
-        rot = data.site_xmat[site].reshape(3, 3)
+        rot, origin, linear = common.site_motion(model, data, site)
         axis = rot[:, 0].copy()
-        origin = data.site_xpos[site].copy()
-        v6 = np.zeros(6)
-        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site, v6, 0)
-        velocity = float(v6[3:] @ axis)
+        velocity = float(linear @ axis)
         normal = self._normal_force(model, data)
         tilt = math.asin(max(-1.0, min(1.0, float(rot[2, 1]))))
         yaw = math.asin(max(-1.0, min(1.0, float(rot[1, 0]))))
@@ -798,8 +748,7 @@ class SawProcess:
         rx, ry, rz = (origin + out.centroid * axis - data.xipos[tool]).tolist()
         # force at the load centroid = force + torque (r x F) at the body's centre of mass
         new = np.array([fx, fy, fz, ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx])
-        data.xfrc_applied[tool] += new - self._applied
-        self._applied = new
+        self._apply(data, tool, new)
 
     def step(
         self,
