@@ -38,7 +38,7 @@ try:  # the expert's commands live with the expert
 except ImportError:  # pragma: no cover
     pass
 
-TEACHERS = "expert | recorded:PATH | policy:MODEL.zip | none"
+TEACHERS = "expert | recorded:PATH | policy:MODEL.zip | console[:SECONDS_PER_FRAME] | none"
 
 
 def _fail(message: str) -> NoReturn:
@@ -91,6 +91,14 @@ def make_teacher(spec: str, env_id: str, seed: int) -> Teacher | None:
         return default_pendulum_teacher(env.observation_space, env.action_space)
     if kind == "recorded" and arg:
         return RecordedTeacher(arg, env.observation_space, env.action_space)
+    if kind == "console":
+        from latr.teachers.console import ConsoleConfig, ConsoleTeacher
+
+        try:
+            pace = ConsoleConfig(frame_seconds=float(arg)) if arg else ConsoleConfig()
+        except ValueError:
+            _fail(f"--teacher console:SECONDS wants a number of seconds per frame, got {arg!r}")
+        return ConsoleTeacher(env_id, pace)
     if kind == "policy" and arg:
         from latr.learners.sb3 import load_model_file
 
@@ -184,9 +192,14 @@ def train(
         )
         the_teacher = make_teacher(teacher, env, seed) if latr is not None else None
         if speak and the_teacher is not None:
+            from latr.teachers.console import ConsoleTeacher
             from latr.teachers.speech import Speaker, SpeechConfig, SpokenRequests
 
-            the_teacher = SpokenRequests(the_teacher, Speaker(SpeechConfig(text=speak_text)))
+            speaker = Speaker(SpeechConfig(text=speak_text))
+            if isinstance(the_teacher, ConsoleTeacher):  # it shows its own request
+                the_teacher.speaker = speaker
+            else:
+                the_teacher = SpokenRequests(the_teacher, speaker)
         spec = TrainSpec(env_id=env, algorithm=algo, latr=latr, seed=seed, episodes=episodes)
         if overwrite:  # every input is valid: the old run can go
             clear_run_dir(out)
