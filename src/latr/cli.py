@@ -30,6 +30,8 @@ reproduce_app = typer.Typer(help="Reproduce the paper's experiments.", no_args_i
 app.add_typer(reproduce_app, name="reproduce")
 report_app = typer.Typer(help="Reports over finished runs.", no_args_is_help=True)
 app.add_typer(report_app, name="report")
+demos_app = typer.Typer(help="Demonstration files and datasets.", no_args_is_help=True)
+app.add_typer(demos_app, name="demos")
 
 try:  # the expert's commands live with the expert
     from latr.experiments.expert_cli import app as expert_app
@@ -508,6 +510,47 @@ def report_teaching(
         typer.echo(teaching_report(teaching_rows(runs)))
     except TeachingLogError as err:
         _fail(str(err))
+
+
+@demos_app.command("to-minari")
+def demos_to_minari(
+    out: Annotated[Path, typer.Option(help="the Minari dataset's directory (must not exist)")],
+    source: Annotated[
+        Path | None,
+        typer.Option(
+            "--from", help="a demonstration .npz (latr.teachers.recorded); default the shipped one"
+        ),
+    ] = None,
+    env: Annotated[str, typer.Option(help="Gymnasium id whose spaces the dataset takes")] = (
+        "latr/SparseCartPole-v0"
+    ),
+    dataset_id: Annotated[str, typer.Option(help="Minari's id")] = "latr/pendulum-expert-v0",
+) -> None:
+    """Write demonstrations as a Minari dataset (state-only where the actions are unknown)."""
+    import gymnasium as gym
+
+    from latr.core.teacher import TeachingError
+    from latr.experiments.runner import check_env_id
+    from latr.teachers.minari_io import load_minari, save_minari
+    from latr.teachers.recorded import default_pendulum_demos_path, load_demonstrations
+
+    try:
+        check_env_id(env)
+        the_env = gym.make(env)
+        demos = load_demonstrations(source if source is not None else default_pendulum_demos_path())
+        path = save_minari(
+            demos,
+            out,
+            the_env.observation_space,
+            the_env.action_space,
+            dataset_id,
+            f"converted by latr demos to-minari from {source or 'the shipped pendulum record'}",
+        )
+        back = load_minari(path)
+    except (TeachingError, ValueError) as err:
+        _fail(str(err))
+    kind = "state-only" if back[0].hidden_actions is None else "with the teacher's actions"
+    typer.echo(f"wrote {len(back)} episodes ({kind}) as the Minari dataset {dataset_id} in {out}")
 
 
 def main() -> None:

@@ -229,7 +229,8 @@ class RecordedTeacher:
     """Replays recorded episodes: each teaching is one episode drawn with the learner's rng.
 
     Args:
-        path: a demonstration file (layout in the module docstring).
+        path: a demonstration file (layout in the module docstring), or a Minari dataset
+            directory (:mod:`latr.teachers.minari_io`).
         observation_space: the learner's observation space; the states must fit its shape.
         action_space: the learner's action space; recorded ``hidden_actions`` must lie in it.
 
@@ -243,10 +244,15 @@ class RecordedTeacher:
         observation_space: gym.Space,
         action_space: gym.Space,
     ) -> None:
+        from latr.teachers.minari_io import is_minari_dataset, load_minari
+
         self.path = Path(path)
         self.observation_space = observation_space
         self.action_space = action_space
-        self.demos = load_demonstrations(self.path)
+        if is_minari_dataset(self.path):
+            self.demos = load_minari(self.path)
+        else:
+            self.demos = load_demonstrations(self.path)
         for i, demo in enumerate(self.demos):
             try:
                 demo.check_space(observation_space)
