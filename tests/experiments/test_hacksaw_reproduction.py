@@ -208,3 +208,11 @@ def test_the_command_defaults_to_the_classifier_and_passes_overrides(monkeypatch
     assert s.env.reward == "classifier" and seen["workers"] == 1
     assert (s.seeds, s.episodes, s.improve_threshold, s.include_dqn) == (2, 7, 10.0, False)
     assert s.window == 5 and "table" in res.output
+
+
+def test_the_package_classifier_is_named_not_located() -> None:
+    # a sweep's settings.json must not depend on where the checkout lies
+    prov = hacksaw.classifier_provenance(HacksawConfig(reward="classifier"))
+    assert prov is not None and prov["path"] == hacksaw.PACKAGE_WEIGHTS
+    assert len(prov["weights_sha256"]) == 64
+    assert hacksaw.classifier_provenance(HacksawConfig(reward="oracle")) is None

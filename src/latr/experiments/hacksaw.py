@@ -205,6 +205,10 @@ class HacksawSettings:
         return d
 
 
+PACKAGE_WEIGHTS = "package:latr/data/saw_classifier.pt"
+"""How ``settings.json`` names the package's own classifier weights."""
+
+
 def classifier_provenance(config: HacksawConfig) -> dict[str, Any] | None:
     """Where the sound classifier's weights are and their SHA-256 (None for the oracle reward).
 
@@ -224,8 +228,13 @@ def classifier_provenance(config: HacksawConfig) -> dict[str, Any] | None:
         pt = Path(config.classifier_path) if config.classifier_path else package_weights()
     pt = Path(pt)
     js = pt.with_suffix(".json")
+    from latr.sound.classifier import package_weights
+
+    # the package's own weights by name, not by where this checkout lies (the hashes identify
+    # them), so that a sweep resumes from another clone
+    shipped = pt.resolve() == package_weights().resolve()
     return {
-        "path": str(pt),
+        "path": PACKAGE_WEIGHTS if shipped else str(pt),
         "weights_sha256": hashlib.sha256(pt.read_bytes()).hexdigest(),
         "json_sha256": hashlib.sha256(js.read_bytes()).hexdigest() if js.is_file() else None,
     }
