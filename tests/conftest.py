@@ -8,6 +8,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+import torch
+
+# one PyTorch thread in every test process (xdist workers import this file): results do not
+# depend on the machine's core count, and two workers do not oversubscribe two cores
+torch.set_num_threads(1)
 
 
 class Damage:
