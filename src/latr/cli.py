@@ -482,7 +482,7 @@ def bench(
     warmup: Annotated[int, typer.Option(min=100)] = 1000,
 ) -> None:
     """Per-frame latency (act + store + update + N_demo updates) beside plain SB3 DQN."""
-    from latr.experiments.bench import BenchConfig, format_bench, run_bench
+    from latr.experiments.learning_bench import BenchConfig, format_bench, run_bench
 
     typer.echo(f"measuring {frames} frames per variant after {warmup} warm-up frames ...")
     rows = run_bench(BenchConfig(frames=frames, warmup=warmup))

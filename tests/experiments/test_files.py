@@ -9,6 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
+from latr.experiments.figures import save_figure
 from latr.experiments.files import (
     OutputError,
     check_run_dir,
@@ -17,7 +18,7 @@ from latr.experiments.files import (
     clear_run_dir,
     read_json_object,
 )
-from latr.experiments.runner import EPISODE_COLUMNS, read_episodes, save_figure
+from latr.experiments.runner import EPISODE_COLUMNS, read_episodes
 
 
 def _listing(root):

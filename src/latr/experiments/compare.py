@@ -19,10 +19,12 @@ from typing import Any
 
 import numpy as np
 
-from latr.experiments.files import check_writable_dir
+from latr.experiments.figures import save_figure, subplots
+from latr.experiments.files import check_writable_dir, write_text_atomic
 from latr.experiments.pendulum import load_settings
-from latr.experiments.runner import read_episodes, save_figure, write_rows_csv, write_text_atomic
+from latr.experiments.runner import read_episodes
 from latr.experiments.sweep import plot_reward_band
+from latr.experiments.tables import markdown_table, write_rows_csv
 
 Runs = dict[str, list[dict[str, np.ndarray]]]
 
@@ -95,21 +97,14 @@ def compare_markdown(rows: list[dict[str, Any]], command: str = "") -> str:
         "Success rate (episode stood >= 195 frames) per window of episodes, mean +- sd over "
         "runs; requests: mean teaching requests in those episodes.",
         "",
-        "| " + " | ".join(cols) + " |",
-        "|---" * len(cols) + "|",
+        *markdown_table(cols, ([r.get(c, "") for c in cols] for r in rows)),
     ]
-    lines += ["| " + " | ".join(str(r.get(c, "")) for c in cols) + " |" for r in rows]
     return "\n".join(lines) + "\n"
 
 
 def plot_compare(sweeps: dict[str, Runs], path: Path, smooth: int = 50) -> None:
     """Mean +- 1 sigma of the moving-average reward of every (sweep, algorithm)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(9, 4.5))
+    fig, ax = subplots(figsize=(9, 4.5))
     for label, runs in sweeps.items():
         for algo, eps in runs.items():
             name = f"{label}: {algo} ({len(eps)} runs)"

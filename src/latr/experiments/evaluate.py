@@ -17,8 +17,9 @@ import gymnasium as gym
 import numpy as np
 
 import latr.envs  # noqa: F401  (registers the project's environments)
-from latr.experiments.files import check_writable_dir
-from latr.experiments.runner import check_env_id, write_rows_csv, write_text_atomic
+from latr.experiments.files import check_writable_dir, write_text_atomic
+from latr.experiments.runner import check_env_id
+from latr.experiments.tables import markdown_row, markdown_table, write_rows_csv
 from latr.learners.sb3 import LATRError, load_agent
 
 EVAL_SEED = 100_000
@@ -125,9 +126,7 @@ def evaluation_markdown(rows: list[dict[str, Any]], n_episodes: int) -> str:
     lines = [
         f"# Success of the trained agents on {n_episodes} fresh episodes",
         "",
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-        *("| " + " | ".join(str(r[h]) for h in header) + " |" for r in rows),
+        *markdown_table(header, ([r[h] for h in header] for r in rows)),
     ]
     groups: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
@@ -140,13 +139,12 @@ def evaluation_markdown(rows: list[dict[str, Any]], n_episodes: int) -> str:
             "",
             "Mean per algorithm (and how many of its agents succeed in >= 90 % of the episodes):",
             "",
-            "| algorithm | agents | " + " | ".join(cols) + " |",
-            "|" + "---|" * (len(cols) + 2),
+            *markdown_table(["algorithm", "agents", *cols], []),
         ]
         for algo, rs in groups.items():
             cells = []
             for c in cols:
                 vals = [float(r[c]) for r in rs]
                 cells.append(f"{np.mean(vals):.3f} ({sum(v >= 0.9 for v in vals)})")
-            lines.append(f"| {algo} | {len(rs)} | " + " | ".join(cells) + " |")
+            lines.append(markdown_row([algo, len(rs), *cells]))
     return "\n".join(lines) + "\n"

@@ -38,15 +38,11 @@ import numpy as np
 from latr.core.estimator import EstimatorConfig
 from latr.envs.tools.hacksaw import HacksawConfig
 from latr.experiments import sweep
-from latr.experiments.files import check_writable_dir, read_json_object
-from latr.experiments.runner import (
-    DQNSettings,
-    TrainSpec,
-    save_figure,
-    write_rows_csv,
-    write_text_atomic,
-)
+from latr.experiments.figures import save_figure, subplots
+from latr.experiments.files import check_writable_dir, read_json_object, write_text_atomic
+from latr.experiments.runner import DQNSettings, TrainSpec
 from latr.experiments.sweep import RunKey, plot_reward_band
+from latr.experiments.tables import markdown_row, markdown_table, write_rows_csv
 from latr.learners.sb3 import LATRConfig
 from latr.teachers.kinesthetic import PersonModel
 
@@ -538,8 +534,7 @@ def summary_markdown(
             else f"The paper's {PAPER_REQUESTS:g} requests are over {PAPER_EPISODES} episodes."
         ),
         "",
-        "| algorithm | runs | " + " | ".join(t for _, t in SUMMARY_COLUMNS) + " |",
-        "|---|---|" + "---|" * len(SUMMARY_COLUMNS),
+        *markdown_table(["algorithm", "runs", *(t for _, t in SUMMARY_COLUMNS)], []),
     ]
     for algo in dict.fromkeys(r["algorithm"] for r in rows):
         mine = [r for r in rows if r["algorithm"] == algo]
@@ -548,7 +543,7 @@ def summary_markdown(
             x = np.array([float(r[key]) if r[key] != "" else math.nan for r in mine])
             x = x[~np.isnan(x)]
             cells.append(f"{x.mean():.3g} +- {x.std():.2g}" if len(x) else "-")
-        lines.append(f"| {algo} | {len(mine)} | " + " | ".join(cells) + " |")
+        lines.append(markdown_row([algo, len(mine), *cells]))
     if baseline is not None:
         lines += [
             "",
@@ -570,13 +565,8 @@ def plot_fig8(
     A second panel shows the cut depth per stroke the same way (the paper's figure has the
     reward only). With ``baseline`` a dashed line marks each on ``F_def`` alone.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     smooth = settings.smooth
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [3, 2]})
+    fig, (ax, ax2) = subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [3, 2]})
     for algo in ALGOS:
         if algo not in runs:
             continue

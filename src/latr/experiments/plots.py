@@ -6,22 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from latr.experiments.files import check_writable_file
-from latr.experiments.runner import read_episodes, save_figure
-
-
-def check_figure_path(path: str | Path, what: str = "figure") -> None:
-    """Raise ``ValueError`` unless matplotlib can write ``path`` (by its suffix) there."""
-    from matplotlib.backend_bases import FigureCanvasBase
-
-    path = Path(path)
-    check_writable_file(path, what)
-    formats = sorted(FigureCanvasBase.get_supported_filetypes())
-    if path.suffix.lstrip(".").lower() not in formats:
-        raise ValueError(
-            f"{what} {path}: unknown figure format {path.suffix or '(no suffix)'!r}; "
-            f"valid suffixes: {', '.join('.' + f for f in formats)}"
-        )
+from latr.experiments.figures import check_figure_path, save_figure, subplots
+from latr.experiments.runner import read_episodes
 
 
 def plot_run(run_dir: str | Path, out: str | Path | None = None, smooth: int = 10) -> Path:
@@ -36,11 +22,6 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None, smooth: int = 1
         FileNotFoundError: no ``episodes.csv`` in ``run_dir``.
         ValueError: a corrupt ``episodes.csv``, or a figure path that cannot be written.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from latr.experiments.sweep import moving_average
 
     run_dir = Path(run_dir)
@@ -49,7 +30,7 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None, smooth: int = 1
     cols = read_episodes(run_dir)
     ep = cols["episode"]
     latr = "requested" in cols and not np.all(np.isnan(cols["requested"]))
-    fig, axes = plt.subplots(3 if latr else 1, 1, figsize=(9, 8 if latr else 3.5), sharex=True)
+    fig, axes = subplots(3 if latr else 1, 1, figsize=(9, 8 if latr else 3.5), sharex=True)
     axes = np.atleast_1d(axes)
     axes[0].plot(ep, cols["reward"], ".", ms=2, alpha=0.4, label="episode reward")
     axes[0].plot(

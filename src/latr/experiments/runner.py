@@ -13,7 +13,6 @@ its TensorBoard logs with the first's.
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
 import time
@@ -31,7 +30,8 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 import latr.envs  # noqa: F401  (registers the project's environments)
 from latr.core.teacher import Teacher
-from latr.experiments.files import atomic_write, check_run_dir, write_text_atomic
+from latr.experiments.files import check_run_dir, write_text_atomic
+from latr.experiments.tables import csv_text
 from latr.learners.sb3 import (
     ALGORITHMS,
     LATRConfig,
@@ -401,7 +401,7 @@ def _fmt(x: float | None) -> str | float:
 
 def episodes_csv(rows: list[dict[str, Any]], extra: Sequence[str] = ()) -> str:
     """The text of ``episodes.csv`` for recorded rows, with the ``extra`` columns last."""
-    return episodes_csv_rows(rows, (*EPISODE_COLUMNS, *LATER_COLUMNS, *extra))
+    return csv_text(rows, (*EPISODE_COLUMNS, *LATER_COLUMNS, *extra))
 
 
 def read_episodes(
@@ -475,33 +475,4 @@ def teachings_csv(events: Sequence[Any]) -> str:
         }
         for ev in events
     ]
-    return episodes_csv_rows(rows, TEACHING_COLUMNS)
-
-
-def write_rows_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    """Write dict rows (keys of the first row as header) to a CSV file atomically."""
-    write_text_atomic(path, episodes_csv_rows(rows, list(rows[0])))
-
-
-def episodes_csv_rows(rows: list[dict[str, Any]], fieldnames: Sequence[str]) -> str:
-    """CSV text of ``rows`` with the given columns (missing cells empty)."""
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(fieldnames), restval="")
-    writer.writeheader()
-    writer.writerows(rows)
-    return buf.getvalue()
-
-
-def save_figure(fig: Any, path: Path, dpi: int = 120) -> None:
-    """Save a matplotlib figure atomically (``files.atomic_write``), then close it.
-
-    The format is the suffix of ``path`` (``.png``, ``.pdf``, ...).
-    """
-    import matplotlib.pyplot as plt
-
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with atomic_write(path) as f:
-            fig.savefig(f, dpi=dpi, format=path.suffix.lstrip(".") or None)
-    finally:
-        plt.close(fig)
+    return csv_text(rows, TEACHING_COLUMNS)

@@ -19,6 +19,7 @@ from typing import Any
 
 from latr.experiments.files import read_json_object
 from latr.experiments.runner import TEACHING_COLUMNS, TEACHINGS_CSV
+from latr.experiments.tables import markdown_table
 
 
 class TeachingLogError(ValueError):
@@ -96,26 +97,45 @@ def teaching_rows(paths: Sequence[str | Path]) -> list[dict[str, Any]]:
 
 def teaching_report(rows: Sequence[dict[str, Any]]) -> str:
     """Markdown tables of :func:`teaching_rows`: per run, then per skill."""
-    head = "| {} | requests | stored | failed | frames taught | teacher's time [s] | s / teaching |"
-    lines = ["## Teaching per run", "", head.format("run"), "|---|---:|---:|---:|---:|---:|---:|"]
-    for r in rows:
-        lines.append(
-            f"| {r['run']} | {r['requests']} | {r['stored']} | {r['failed']} | "
-            f"{r['frames_taught']} | {r['teacher_seconds']:.1f} | "
-            f"{_num(r['seconds_per_teaching'])} |"
-        )
-    lines += ["", "## Teaching per skill", "", head.format("skill") + " runs |"]
-    lines.append("|---|---:|---:|---:|---:|---:|---:|---:|")
+    head = ["requests", "stored", "failed", "frames taught", "teacher's time [s]", "s / teaching"]
+    per_run = [
+        [
+            r["run"],
+            r["requests"],
+            r["stored"],
+            r["failed"],
+            r["frames_taught"],
+            f"{r['teacher_seconds']:.1f}",
+            _num(r["seconds_per_teaching"]),
+        ]
+        for r in rows
+    ]
+    per_skill = []
     for skill in dict.fromkeys(r["skill"] for r in rows):
         mine = [r for r in rows if r["skill"] == skill]
-        req = sum(r["requests"] for r in mine)
         secs = sum(r["teacher_seconds"] for r in mine)
         timed = sum(r["timed"] for r in mine)
-        lines.append(
-            f"| {skill} | {req} | {sum(r['stored'] for r in mine)} | "
-            f"{sum(r['failed'] for r in mine)} | {sum(r['frames_taught'] for r in mine)} | "
-            f"{secs:.1f} | {_num(secs / timed if timed else math.nan)} | {len(mine)} |"
+        per_skill.append(
+            [
+                skill,
+                sum(r["requests"] for r in mine),
+                sum(r["stored"] for r in mine),
+                sum(r["failed"] for r in mine),
+                sum(r["frames_taught"] for r in mine),
+                f"{secs:.1f}",
+                _num(secs / timed if timed else math.nan),
+                len(mine),
+            ]
         )
+    lines = [
+        "## Teaching per run",
+        "",
+        *markdown_table(["run", *head], per_run, align="l" + "r" * len(head)),
+        "",
+        "## Teaching per skill",
+        "",
+        *markdown_table(["skill", *head, "runs"], per_skill, align="l" + "r" * (len(head) + 1)),
+    ]
     return "\n".join(lines) + "\n"
 
 

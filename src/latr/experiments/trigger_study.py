@@ -27,9 +27,11 @@ from typing import Any
 import numpy as np
 
 from latr.core.trigger import RULES, Rule, TeachingTrigger
-from latr.experiments.files import check_writable_dir, read_json_object
+from latr.experiments.figures import pyplot, save_figure
+from latr.experiments.files import check_writable_dir, read_json_object, write_text_atomic
 from latr.experiments.pendulum import load_settings
-from latr.experiments.runner import read_episodes, save_figure, write_rows_csv, write_text_atomic
+from latr.experiments.runner import read_episodes
+from latr.experiments.tables import markdown_row, markdown_table, write_rows_csv
 from latr.learners.sb3 import LATRConfig
 
 PAPER_REQUESTS_BY_IR = {0.5: 1.6, 1.0: 59.3, 10.0: 148.0}
@@ -187,12 +189,12 @@ def study_markdown(
     ]
     for rule in RULES:
         head = [f"ir = {ir}, {c}" for c in COMPARISONS for ir in settings.irs]
-        lines += [f"## rule = {rule}", "", "| p | " + " | ".join(head) + " |"]
-        lines.append("|---" * (len(head) + 1) + "|")
         curves = [_curve(stationary, rule, c, ir) for c in COMPARISONS for ir in settings.irs]
-        for i, p in enumerate(settings.success_rates):
-            lines.append(f"| {p:.2f} | " + " | ".join(f"{c[i, 1]:.1f}" for c in curves) + " |")
-        lines.append("")
+        cells = (
+            [f"{p:.2f}", *(f"{c[i, 1]:.1f}" for c in curves)]
+            for i, p in enumerate(settings.success_rates)
+        )
+        lines += [f"## rule = {rule}", "", *markdown_table(["p", *head], cells), ""]
     if measured:
         keys = [f"replay_{r}_{c}" for r in RULES for c in COMPARISONS]
         lines += [
@@ -203,17 +205,21 @@ def study_markdown(
             "another rule; they ignore that fewer or more teachings would have changed the "
             "rewards that follow.",
             "",
-            "| ir | runs | success rate | logged | " + " | ".join(keys) + " |",
-            "|---" * (len(keys) + 4) + "|",
+            *markdown_table(["ir", "runs", "success rate", "logged", *keys], []),
         ]
         for ir in sorted({r["ir"] for r in measured}):
             sel = [r for r in measured if r["ir"] == ir]
             vals = [np.mean([r[k] for r in sel]) for k in keys]
             lines.append(
-                f"| {ir} | {len(sel)} | {np.mean([r['success_rate'] for r in sel]):.3f} | "
-                f"{np.mean([r['requests_logged'] for r in sel]):.1f} | "
-                + " | ".join(f"{v:.1f}" for v in vals)
-                + " |"
+                markdown_row(
+                    [
+                        ir,
+                        len(sel),
+                        f"{np.mean([r['success_rate'] for r in sel]):.3f}",
+                        f"{np.mean([r['requests_logged'] for r in sel]):.1f}",
+                        *(f"{v:.1f}" for v in vals),
+                    ]
+                )
             )
         lines.append("")
     return "\n".join(lines)
@@ -226,11 +232,7 @@ def plot_study(
     path: Path,
 ) -> None:
     """One panel per comparison (rule = paper): requests vs success rate, paper's, runs."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(COMPARISONS), figsize=(11, 4.2), sharey=True)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for ax, comparison in zip(axes, COMPARISONS, strict=True):
