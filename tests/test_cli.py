@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from latr.cli import app
-from latr.experiments.pendulum import PendulumSettings
+from latr.experiments.pendulum_results import PendulumSettings
 
 runner = CliRunner()
 

@@ -20,8 +20,8 @@ from typing import Annotated, Any, NoReturn
 import typer
 
 from latr.core.teacher import Teacher
-from latr.robot.cli import app as robot_app
-from latr.sound.cli import app as sound_app
+from latr.robot.commands import app as robot_app
+from latr.sound.commands import app as sound_app
 
 app = typer.Typer(help="Learning with Active Teaching Request (LATR).", no_args_is_help=True)
 app.add_typer(robot_app, name="robot")
@@ -246,7 +246,8 @@ def reproduce_pendulum(
     """DQN and LATR (ir = 0.5, 1, 10) on the sparse pendulum: fig3.png, table1.csv/.md."""
     from dataclasses import replace
 
-    from latr.experiments.pendulum import PendulumSettings, reproduce, requests_summary
+    from latr.experiments.pendulum_results import PendulumSettings, requests_summary
+    from latr.experiments.pendulum_sweep import reproduce
 
     _check_out(out)
     s = PendulumSettings.quick() if quick else PendulumSettings()
@@ -350,7 +351,7 @@ def reproduce_sensitivity(
     ] = None,
 ) -> None:
     """LATR under several (N_demo_ini, r_d): sensitivity.md and sensitivity.png."""
-    from latr.experiments.pendulum import sensitivity
+    from latr.experiments.pendulum_sensitivity import sensitivity
 
     _check_out(out)
     try:
@@ -434,7 +435,7 @@ def plot(
         typer.echo(f"wrote {run_dir / 'fig8.png'} and {run_dir / 'summary.md'}")
         return
     if (run_dir / "settings.json").exists():
-        from latr.experiments.pendulum import load_settings, write_results
+        from latr.experiments.pendulum_results import load_settings, write_results
 
         if out is not None:
             _fail(f"--out is for a run directory; the figures of the sweep {run_dir} go into it")

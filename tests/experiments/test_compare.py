@@ -3,7 +3,7 @@ import json
 import pytest
 
 from latr.experiments.compare import compare, load_runs
-from latr.experiments.pendulum import PendulumSettings
+from latr.experiments.pendulum_results import PendulumSettings
 from latr.experiments.runner import EPISODE_COLUMNS, episodes_csv
 
 

@@ -10,17 +10,17 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from latr.experiments.pendulum import (
+from latr.experiments.pendulum_results import (
     PendulumSettings,
     load_settings,
-    moving_average,
-    reproduce,
     requests_summary,
     settings_from_dict,
     table1_markdown,
     table1_rows,
 )
+from latr.experiments.pendulum_sweep import reproduce
 from latr.experiments.runner import DQNSettings, read_episodes
+from latr.experiments.sweep import moving_average
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +85,7 @@ def test_table1_markdown_shows_paper_values(tiny):
 
 
 def test_sensitivity_table(tmp_path):
-    from latr.experiments.pendulum import sensitivity
+    from latr.experiments.pendulum_sensitivity import sensitivity
 
     out = sensitivity(
         tmp_path, grid=((2.0, 1.0), (1.0, 0.0)), seeds=1, episodes=6, workers=2, show_progress=False

@@ -3,7 +3,8 @@ from dataclasses import replace
 
 import pytest
 
-from latr.experiments.pendulum import PendulumSettings, reproduce
+from latr.experiments.pendulum_results import PendulumSettings
+from latr.experiments.pendulum_sweep import reproduce
 from latr.experiments.runner import DQNSettings
 from latr.experiments.trigger_study import (
     TriggerStudySettings,

@@ -21,7 +21,7 @@ import numpy as np
 
 from latr.experiments.figures import save_figure, subplots
 from latr.experiments.files import check_writable_dir, write_text_atomic
-from latr.experiments.pendulum import load_settings
+from latr.experiments.pendulum_results import load_settings
 from latr.experiments.runner import read_episodes
 from latr.experiments.sweep import plot_reward_band
 from latr.experiments.tables import markdown_table, write_rows_csv

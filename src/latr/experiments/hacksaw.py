@@ -20,7 +20,7 @@ Output directory layout::
 
 The paper gives no ir, N_demo_ini, r_d, DQN hyper-parameters or network for this task; the
 choices are in :class:`HacksawSettings`, each with its reason. Runs go to parallel worker
-processes and resume as in :mod:`latr.experiments.pendulum` (:mod:`latr.experiments.sweep`).
+processes and resume as in :mod:`latr.experiments.pendulum_sweep` (:mod:`latr.experiments.sweep`).
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ import numpy as np
 from latr.core.trigger import RULES, Rule, TeachingTrigger
 from latr.experiments.figures import pyplot, save_figure
 from latr.experiments.files import check_writable_dir, read_json_object, write_text_atomic
-from latr.experiments.pendulum import load_settings
+from latr.experiments.pendulum_results import load_settings
 from latr.experiments.runner import read_episodes
 from latr.experiments.tables import markdown_row, markdown_table, write_rows_csv
 from latr.learners.sb3 import LATRConfig
