@@ -20,8 +20,8 @@ from typing import Annotated, Any, NoReturn
 import typer
 
 from latr.core.teacher import Teacher
-from latr.robot.commands import app as robot_app
-from latr.sound.commands import app as sound_app
+from latr.robot.robot_cli import app as robot_app
+from latr.sound.sound_cli import app as sound_app
 
 app = typer.Typer(help="Learning with Active Teaching Request (LATR).", no_args_is_help=True)
 app.add_typer(robot_app, name="robot")
@@ -307,7 +307,7 @@ def reproduce_hacksaw(
     from dataclasses import replace
 
     from latr.envs.tools.hacksaw import REWARDS
-    from latr.experiments.hacksaw import HacksawSettings, reproduce
+    from latr.experiments.hacksaw_reproduction import HacksawSettings, reproduce
     from latr.learners.sb3 import DEMO_LABELS
 
     _check_out(out)
@@ -422,7 +422,7 @@ def plot(
     from latr.experiments.sweep import sweep_experiment
 
     if sweep_experiment(run_dir) == "hacksaw":
-        from latr.experiments import hacksaw
+        from latr.experiments import hacksaw_reproduction as hacksaw
 
         if out is not None:
             _fail(f"--out is for a run directory; the figures of the sweep {run_dir} go into it")

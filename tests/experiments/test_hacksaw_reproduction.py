@@ -12,8 +12,8 @@ from typer.testing import CliRunner
 
 from latr.cli import app
 from latr.envs.tools.hacksaw import HacksawConfig
-from latr.experiments import hacksaw
-from latr.experiments.hacksaw import HacksawSettings, reproduce, summary_rows
+from latr.experiments import hacksaw_reproduction as hacksaw
+from latr.experiments.hacksaw_reproduction import HacksawSettings, reproduce, summary_rows
 from latr.experiments.runner import DQNSettings, info_value, read_episodes
 from latr.teachers.kinesthetic import PersonModel
 

@@ -294,7 +294,7 @@ def test_contact_trace_matches_the_cutting_models_record():
 
 def test_sound_does_not_import_the_robot():
     code = (
-        "import sys, latr.sound, latr.sound.commands, latr.sound.demo, latr.sound.spectrogram;"
+        "import sys, latr.sound, latr.sound.sound_cli, latr.sound.demo, latr.sound.spectrogram;"
         "bad = [m for m in sys.modules if m.startswith('latr.robot')];"
         "assert not bad, bad"
     )

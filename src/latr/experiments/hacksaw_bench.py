@@ -14,10 +14,11 @@ each part is timed on :class:`~latr.envs.tools.hacksaw.HacksawEnv` with random a
 - **demonstration updates**: ``N_demo_ini`` more gradient steps a frame right after a teaching
   (Algorithm 3), as many times the DQN update's cost.
 
-The learner is the reproduction's (:class:`~latr.experiments.hacksaw.HacksawSettings`: the
-150-150 tanh DQN, batch 32); its replay buffer holds the benchmark's own frames. The goal of the
-simulation (physics, cutting, sound and reward together, no learner) is 10x real time: at most
-2 ms of the 20 ms frame.
+The learner is the reproduction's
+(:class:`~latr.experiments.hacksaw_reproduction.HacksawSettings`: the 150-150 tanh DQN, batch
+32); its replay buffer holds the benchmark's own frames. The goal of the simulation (physics,
+cutting, sound and reward together, no learner) is 10x real time: at most 2 ms of the 20 ms
+frame.
 """
 
 from __future__ import annotations
@@ -110,7 +111,7 @@ def bench_hacksaw(
     """
     from stable_baselines3.common.logger import configure
 
-    from latr.experiments.hacksaw import HacksawSettings
+    from latr.experiments.hacksaw_reproduction import HacksawSettings
     from latr.experiments.runner import TrainSpec, build_model
 
     if frames < 1 or warmup < 0 or updates < 1:
