@@ -322,19 +322,18 @@ def reproduce(
         "classifier": classifier_provenance(settings.env),
         "warmup_actions": sweep.WARMUP_ACTIONS,
     }
-    sweep.claim_settings(out, wanted, "a sweep with other settings or other classifier weights")
-    todo = sweep.pending_runs(settings.runs(), out)
-    if todo:
-        sweep.run_all(
-            todo,
-            _run_worker,
-            (settings,),
-            out,
-            settings.episodes,
-            workers,
-            show_progress,
-            _finished_line,
-        )
+    sweep.claim_and_run(
+        out,
+        wanted,
+        "a sweep with other settings or other classifier weights",
+        settings.runs(),
+        _run_worker,
+        (settings,),
+        settings.episodes,
+        workers,
+        show_progress,
+        _finished_line,
+    )
     if settings.baseline_strokes > 0 and not (out / "baseline.json").exists():
         base = fdef_baseline(settings)
         if base is not None:

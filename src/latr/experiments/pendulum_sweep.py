@@ -15,7 +15,6 @@ interrupted (its directory lacks ``summary.json``) is redone from an empty direc
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -89,10 +88,18 @@ def reproduce(
         "teacher_sha256": teacher_sha256(),
         "warmup_actions": WARMUP_ACTIONS,
     }
-    sweep.claim_settings(out, wanted, "a sweep with other settings or another teacher record")
-    todo = sweep.pending_runs(settings.runs(), out)
-    if todo:
-        _run_all(todo, settings, out, workers, show_progress)
+    sweep.claim_and_run(
+        out,
+        wanted,
+        "a sweep with other settings or another teacher record",
+        settings.runs(),
+        _run_worker,
+        (settings,),
+        settings.episodes,
+        workers,
+        show_progress,
+        _finished_line,
+    )
     write_results(out, settings)
     return out
 
@@ -101,25 +108,6 @@ def _finished_line(key: sweep.RunKey, summary: dict[str, Any]) -> str:
     return (
         f"{key.algo} seed {key.seed}: success {summary['success_rate']:.3f}, "
         f"requests {summary['requests']}, {summary['wall_time_s'] / 60:.1f} min"
-    )
-
-
-def _run_all(
-    todo: Sequence[RunKey],
-    settings: PendulumSettings,
-    out: Path,
-    workers: int,
-    show_progress: bool,
-) -> None:
-    sweep.run_all(
-        todo,
-        _run_worker,
-        (settings,),
-        out,
-        settings.episodes,
-        workers,
-        show_progress,
-        _finished_line,
     )
 
 

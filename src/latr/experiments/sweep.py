@@ -133,6 +133,33 @@ Worker = Callable[..., dict[str, Any]]
 one run; ``progress`` (a queue or None) takes ``(algo, seed, finished_episodes)``."""
 
 
+def claim_and_run(
+    out: Path,
+    wanted: dict[str, Any],
+    mismatch: str,
+    runs: Sequence[RunKey],
+    worker: Worker,
+    args: tuple[Any, ...],
+    episodes: int,
+    workers: int,
+    show_progress: bool,
+    finished_line: Callable[[RunKey, dict[str, Any]], str],
+) -> int:
+    """A sweep's common course: claim ``out`` for ``wanted``, then run what is not finished.
+
+    :func:`claim_settings` (a resumed sweep must have the same settings), then
+    :func:`run_all` on the runs of ``runs`` without a ``summary.json``.
+
+    Returns:
+        The number of runs made now.
+    """
+    claim_settings(out, wanted, mismatch)
+    todo = pending_runs(runs, out)
+    if todo:
+        run_all(todo, worker, args, out, episodes, workers, show_progress, finished_line)
+    return len(todo)
+
+
 def run_all(
     todo: Sequence[RunKey],
     worker: Worker,
