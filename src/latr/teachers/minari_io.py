@@ -94,11 +94,12 @@ def save_minari(
         except TeachingError as err:
             raise TeachingError(f"demonstration {i}: {err}") from err
         n = len(d)
+        shape = tuple(action_space.shape or ())
         if state_only:
-            actions = np.repeat(np.zeros_like(action_space.sample())[None], n, axis=0)
+            actions = np.zeros((n, *shape), dtype=action_space.dtype)
         else:
             assert d.hidden_actions is not None
-            actions = np.asarray(d.hidden_actions).reshape(n, *np.shape(action_space.sample()))
+            actions = np.asarray(d.hidden_actions).reshape(n, *shape)
         terminated = np.asarray(d.terminated, dtype=bool).copy()
         truncated = np.asarray(d.truncated, dtype=bool).copy()
         if not (terminated[-1] or truncated[-1]):
