@@ -108,20 +108,31 @@ class Speaker:
             logger.warning("the request is shown, not spoken: %s", problem)
         return False
 
-    def _play(self, words: str) -> str | None:
-        """Play ``words``; None on success, else why it could not."""
+    def _run(self, words: str, wav: Path | None = None) -> subprocess.CompletedProcess[str]:
+        """Run the engine on ``words`` (into ``wav`` if given).
+
+        Raises:
+            SpeechError: no engine (with how to install it), or it could not run or timed out.
+        """
         if shutil.which(self.config.engine) is None:
-            return f"no speech engine {self.config.engine!r}; {INSTALL_HINT}"
+            raise SpeechError(f"no speech engine {self.config.engine!r}; {INSTALL_HINT}")
         try:
-            done = subprocess.run(
-                self._command(words),
+            return subprocess.run(
+                self._command(words, wav),
                 capture_output=True,
                 text=True,
                 timeout=self.config.timeout,
                 check=False,
             )
         except (OSError, subprocess.TimeoutExpired) as err:
-            return f"{self.config.engine} failed ({type(err).__name__}: {err})"
+            raise SpeechError(f"{self.config.engine} failed ({type(err).__name__}: {err})") from err
+
+    def _play(self, words: str) -> str | None:
+        """Play ``words``; None on success, else why it could not."""
+        try:
+            done = self._run(words)
+        except SpeechError as err:
+            return str(err)
         # espeak-ng exits 0 when the audio device is missing but says so on stderr
         err_text = done.stderr.strip()
         if done.returncode != 0 or "error" in err_text.lower():
@@ -137,18 +148,7 @@ class Speaker:
         """
         words = self.config.text if text is None else text
         out = Path(path)
-        if shutil.which(self.config.engine) is None:
-            raise SpeechError(f"no speech engine {self.config.engine!r}; {INSTALL_HINT}")
-        try:
-            done = subprocess.run(
-                self._command(words, out),
-                capture_output=True,
-                text=True,
-                timeout=self.config.timeout,
-                check=False,
-            )
-        except (OSError, subprocess.TimeoutExpired) as err:
-            raise SpeechError(f"{self.config.engine} failed: {err}") from err
+        done = self._run(words, out)
         if done.returncode != 0 or not out.is_file() or out.stat().st_size <= 44:
             raise SpeechError(
                 f"{self.config.engine} wrote no speech to {out} (exit status "
