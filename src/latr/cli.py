@@ -97,10 +97,10 @@ def make_teacher(spec: str, env_id: str, seed: int) -> Teacher | None:
         from latr.teachers.console import ConsoleConfig, ConsoleTeacher
 
         try:
-            pace = ConsoleConfig(frame_seconds=float(arg)) if arg else ConsoleConfig()
+            seconds = float(arg) if arg else ConsoleConfig().frame_seconds
         except ValueError:
             _fail(f"--teacher console:SECONDS wants a number of seconds per frame, got {arg!r}")
-        return ConsoleTeacher(env_id, pace)
+        return ConsoleTeacher(env_id, ConsoleConfig(frame_seconds=seconds))  # checks the range
     if kind == "policy" and arg:
         from latr.learners.sb3 import load_model_file
 

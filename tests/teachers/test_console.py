@@ -95,3 +95,17 @@ def test_a_rejected_or_skipped_teaching_stores_nothing(tmp_path, answer, keys):
     assert child.exitstatus == 0, child.before
     assert [r["outcome"] for r in _teachings(out)] == ["failed"]
     assert json.loads((out / "summary.json").read_text())["taught"] == 0
+
+
+@pytest.mark.parametrize(
+    ("pace", "words"), [("0", "must lie in (0, 5]"), ("abc", "wants a number of seconds")]
+)
+def test_train_names_a_bad_console_pace(tmp_path, pace, words):
+    from typer.testing import CliRunner
+
+    from latr.cli import app
+
+    args = ["train", "--out", str(tmp_path / "r"), "--teacher", f"console:{pace}"]
+    res = CliRunner().invoke(app, [*args, "--episodes", "2"])
+    assert res.exit_code == 2 and words in res.output, res.output
+    assert not (tmp_path / "r").exists()
