@@ -27,14 +27,20 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
-# Debian packages some tests use (espeak-ng: the spoken request); installed when run as root,
-# else those tests skip and say why
+# Debian packages some tests use (espeak-ng: the spoken request; chromium: the browser console's
+# end-to-end test, driven by Playwright); installed when run as root, else those tests skip and
+# say why
 system:
 	@command -v espeak-ng >/dev/null 2>&1 || { \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
 	    (apt-get update -qq && apt-get install -y -qq espeak-ng >/dev/null) \
 	      || echo "espeak-ng could not be installed: the speech tests will skip"; \
 	  else echo "espeak-ng is missing (apt-get install espeak-ng): the speech tests will skip"; fi; }
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    (apt-get update -qq && apt-get install -y -qq chromium >/dev/null) \
+	      || echo "chromium could not be installed: the browser console's test will skip"; \
+	  else echo "chromium is missing (apt-get install chromium): the browser test will skip"; fi; }
 
 unit: $(STAMP) system
 	$(BIN)/pytest -n 2 -q

@@ -181,6 +181,13 @@ def test_train_refuses_a_dir_holding_a_run_unless_overwrite(tmp_path):
 def test_bench_prints_ratios():
     text = _ok(["bench", "--frames", "30", "--warmup", "300"])
     assert "SB3 DQN" in text and "LATR N_demo=20" in text and "x DQN" in text
+    assert "fast N_demo=20" in text  # both backends
+
+
+def test_bench_sweep_ends_with_the_fast_backends_ratio():
+    lines = _ok(["bench", "--sweep", "--updates", "10"]).strip().splitlines()
+    assert any(line.startswith("fast backend, R = 20") for line in lines)
+    assert lines[-1].startswith("fast backend: ") and "x SB3 (R = " in lines[-1]
 
 
 def test_evaluate_saved_agent(tmp_path):

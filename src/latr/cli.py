@@ -19,7 +19,9 @@ from typing import Annotated, Any, NoReturn
 
 import typer
 
+from latr.core.schedule import DemoSchedule
 from latr.core.teacher import Teacher
+from latr.core.trigger import TeachingTrigger
 from latr.robot.robot_cli import app as robot_app
 from latr.sound.sound_cli import app as sound_app
 
@@ -40,7 +42,10 @@ try:  # the expert's commands live with the expert
 except ImportError:  # pragma: no cover
     pass
 
-TEACHERS = "expert | recorded:PATH | policy:MODEL.zip | console[:SECONDS_PER_FRAME] | none"
+TEACHERS = (
+    "expert | recorded:PATH | policy:MODEL.zip | console[:SECONDS_PER_FRAME] | "
+    "web[:SECONDS_PER_FRAME] | none"
+)
 
 
 def _fail(message: str) -> NoReturn:
@@ -76,8 +81,13 @@ def _parse_ir(ir: str | None) -> float | None:
     return value
 
 
-def make_teacher(spec: str, env_id: str, seed: int) -> Teacher | None:
-    """A teacher from its command-line spelling (see ``TEACHERS``)."""
+def make_teacher(
+    spec: str, env_id: str, seed: int, web_options: dict[str, Any] | None = None
+) -> Teacher | None:
+    """A teacher from its command-line spelling (see ``TEACHERS``).
+
+    ``web_options``: more fields of :class:`latr.teachers.web.WebConfig` for ``web``.
+    """
     import gymnasium as gym
 
     from latr.teachers.policy import PolicyTeacher
@@ -101,6 +111,19 @@ def make_teacher(spec: str, env_id: str, seed: int) -> Teacher | None:
         except ValueError:
             _fail(f"--teacher console:SECONDS wants a number of seconds per frame, got {arg!r}")
         return ConsoleTeacher(env_id, ConsoleConfig(frame_seconds=seconds))  # checks the range
+    if kind == "web":
+        import atexit
+
+        from latr.teachers.web import WebConfig, WebTeacher
+
+        try:
+            seconds = float(arg) if arg else WebConfig().frame_seconds
+        except ValueError:
+            _fail(f"--teacher web:SECONDS wants a number of seconds per frame, got {arg!r}")
+        web = WebTeacher(env_id, WebConfig(frame_seconds=seconds, **(web_options or {})))
+        atexit.register(web.close)
+        typer.echo(f"teaching console: {web.url} (open it in a browser)")
+        return web
     if kind == "policy" and arg:
         from latr.learners.sb3 import load_model_file
 
@@ -127,14 +150,16 @@ def train(
     seed: Annotated[int, typer.Option(min=0)] = 0,
     episodes: Annotated[int, typer.Option(min=1)] = 750,
     teacher: Annotated[str, typer.Option(help=TEACHERS)] = "expert",
-    window: Annotated[int, typer.Option("--k", help="k of checkTeaching")] = 5,
-    interval: Annotated[int, typer.Option("--m", help="m: check every m-th episode")] = 5,
-    rule: Annotated[str, typer.Option(help="paper | sign_aware")] = "paper",
+    window: Annotated[int, typer.Option("--k", help="k of checkTeaching")] = TeachingTrigger.window,
+    interval: Annotated[
+        int, typer.Option("--m", help="m: check every m-th episode")
+    ] = TeachingTrigger.interval,
+    rule: Annotated[str, typer.Option(help="paper | sign_aware")] = TeachingTrigger.rule,
     strict: Annotated[
         bool, typer.Option(help="request when the ratio is < ir (Algorithm 2: <=)")
-    ] = False,
-    n_demo_ini: float = 10.0,
-    decay_ratio: Annotated[float, typer.Option(help="r_d")] = 2.0,
+    ] = TeachingTrigger.strict,
+    n_demo_ini: float = DemoSchedule.n_demo_ini,
+    decay_ratio: Annotated[float, typer.Option(help="r_d")] = DemoSchedule.decay_ratio,
     demo_updates_in_warmup: Annotated[
         bool, typer.Option(help="demonstration updates also during SB3's warm-up")
     ] = True,
@@ -155,6 +180,16 @@ def train(
         ),
     ] = False,
     speak_text: Annotated[str, typer.Option(help="what the robot says with --speak")] = "Help!",
+    web_host: Annotated[
+        str, typer.Option(help="--teacher web: address to serve on (others than 127.0.0.1 warn)")
+    ] = "127.0.0.1",
+    web_port: Annotated[
+        int, typer.Option(min=0, max=65535, help="--teacher web: port (0: any free one)")
+    ] = 8765,
+    web_timeout: Annotated[
+        float,
+        typer.Option(help="--teacher web: seconds without a browser before a request is rejected"),
+    ] = 60.0,
 ) -> None:
     """Train one run; writes episodes.csv, summary.json, agent/ and tb/ (TensorBoard).
 
@@ -168,6 +203,10 @@ def train(
     from latr.experiments.runner import TrainSpec, check_algorithm, check_env_id, run_training
     from latr.learners.sb3 import LATRConfig, LATRError
 
+    if teacher.partition(":")[0] == "web":  # renders MuJoCo offscreen: GL before MuJoCo loads
+        from latr.robot.render import ensure_gl
+
+        ensure_gl()
     try:
         check_run_dir(out, overwrite)
         check_env_id(env)
@@ -177,14 +216,9 @@ def train(
             None
             if ir_value is None
             else LATRConfig(
-                window,
-                ir_value,
-                interval,
-                rule,  # type: ignore[arg-type]
-                n_demo_ini,
-                decay_ratio,
+                trigger=TeachingTrigger(window, ir_value, interval, rule, strict),  # type: ignore[arg-type]
+                schedule=DemoSchedule(n_demo_ini, decay_ratio),
                 seed=seed,
-                strict=strict,
                 demo_updates_in_warmup=demo_updates_in_warmup,
                 max_requests=max_requests,
                 max_teaching_seconds=(
@@ -192,13 +226,16 @@ def train(
                 ),
             )
         )
-        the_teacher = make_teacher(teacher, env, seed) if latr is not None else None
+        web_options = {"host": web_host, "port": web_port, "abandon_seconds": web_timeout}
+        the_teacher = make_teacher(teacher, env, seed, web_options) if latr is not None else None
         if speak and the_teacher is not None:
             from latr.teachers.console import ConsoleTeacher
             from latr.teachers.speech import Speaker, SpeechConfig, SpokenRequests
 
             speaker = Speaker(SpeechConfig(text=speak_text))
-            if isinstance(the_teacher, ConsoleTeacher):  # it shows its own request
+            from latr.teachers.web import WebTeacher
+
+            if isinstance(the_teacher, ConsoleTeacher | WebTeacher):  # shows its own request
                 the_teacher.speaker = speaker
             else:
                 the_teacher = SpokenRequests(the_teacher, speaker)
@@ -242,6 +279,13 @@ def reproduce_pendulum(
         bool | None,
         typer.Option(help="demonstration updates also during SB3's warm-up (default: yes)"),
     ] = None,
+    backend: Annotated[
+        str,
+        typer.Option(
+            help="sb3 (one run per process) | fast (batches of runs in lockstep, "
+            "latr.learners.fast)"
+        ),
+    ] = "sb3",
 ) -> None:
     """DQN and LATR (ir = 0.5, 1, 10) on the sparse pendulum: fig3.png, table1.csv/.md."""
     from dataclasses import replace
@@ -254,21 +298,24 @@ def reproduce_pendulum(
     overrides: dict[str, Any] = {
         "seeds": seeds,
         "episodes": episodes,
+        "irs": tuple(ir) if ir else None,
+    }
+    latr_overrides: dict[str, Any] = {
         "n_demo_ini": n_demo_ini,
         "decay_ratio": decay_ratio,
-        "irs": tuple(ir) if ir else None,
         "demo_updates_in_warmup": demo_updates_in_warmup,
     }
     q_overrides: dict[str, Any] = {"gamma": gamma, "target_update_interval": target_update_interval}
     try:  # the settings check themselves (ir >= 0, gamma in (0, 1], ...)
         q = replace(s.dqn, **{k: v for k, v in q_overrides.items() if v is not None})
+        latr = s.latr.with_params(**{k: v for k, v in latr_overrides.items() if v is not None})
         chosen = {k: v for k, v in overrides.items() if v is not None}
-        s = replace(s, include_dqn=dqn, dqn=q, **chosen)
+        s = replace(s, include_dqn=dqn, dqn=q, latr=latr, **chosen)
     except ValueError as err:
         hint = " (give --ir or keep --dqn)" if "nothing to run" in str(err) else ""
         _fail(f"{err}{hint}")
     try:
-        reproduce(out, s, workers=workers)
+        reproduce(out, s, workers=workers, backend=backend)
     except (FileNotFoundError, ValueError) as err:
         _fail(str(err))
     typer.echo(requests_summary(out, s))
@@ -315,9 +362,8 @@ def reproduce_hacksaw(
     if judge not in REWARDS:
         _fail(f"unknown --reward {reward!r}; valid: {', '.join(REWARDS)}")
     s = HacksawSettings.quick() if quick else HacksawSettings()
-    overrides: dict[str, Any] = {
-        "seeds": seeds,
-        "episodes": episodes,
+    overrides: dict[str, Any] = {"seeds": seeds, "episodes": episodes}
+    latr_overrides: dict[str, Any] = {
         "improve_threshold": ir,
         "n_demo_ini": n_demo_ini,
         "decay_ratio": decay_ratio,
@@ -326,10 +372,14 @@ def reproduce_hacksaw(
         _fail(f"unknown --demo-labels {demo_labels!r}; valid: {', '.join(DEMO_LABELS)}")
     try:  # the settings check themselves (ir >= 0, N_demo_ini >= 0, ...)
         chosen = {k: v for k, v in overrides.items() if v is not None}
+        latr = s.latr.with_params(
+            demo_labels=demo_labels,
+            **{k: v for k, v in latr_overrides.items() if v is not None},
+        )
         s = replace(
             s,
             include_dqn=dqn,
-            demo_labels=demo_labels,
+            latr=latr,
             env=replace(s.env, reward=judge),
             **chosen,
         )
@@ -338,6 +388,41 @@ def reproduce_hacksaw(
         _fail(str(err))
     typer.echo((out / "summary.md").read_text())
     typer.echo(f"wrote {out / 'fig8.png'}, {out / 'summary.csv'}, {out / 'summary.md'}")
+
+
+@reproduce_app.command("kanna")
+def reproduce_kanna(
+    out: Annotated[Path, typer.Option(help="output directory (resumes what it holds)")],
+    quick: Annotated[bool, typer.Option(help="small version: 1 seed x 8 episodes")] = False,
+    seeds: Annotated[int | None, typer.Option(min=1, help="runs per algorithm (3)")] = None,
+    episodes: Annotated[int | None, typer.Option(min=1, help="episodes per run (400)")] = None,
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="parallel processes (default: CPUs)")
+    ] = None,
+    ir: Annotated[float | None, typer.Option(help="override LATR's ir (1.0)")] = None,
+    dqn: Annotated[bool, typer.Option(help="include the DQN baseline")] = True,
+) -> None:
+    """LATR and DQN on the kanna, taught by a simulated person: fig11.png, summary.csv/.md."""
+    from dataclasses import replace
+
+    from latr.experiments.kanna_reproduction import KannaSettings, reproduce
+
+    _check_out(out)
+    s = KannaSettings.quick() if quick else KannaSettings()
+    try:  # the settings check themselves
+        if ir is not None:
+            s = replace(s, latr=s.latr.with_params(improve_threshold=ir))
+        s = replace(
+            s,
+            include_dqn=dqn,
+            seeds=s.seeds if seeds is None else seeds,
+            episodes=s.episodes if episodes is None else episodes,
+        )
+        reproduce(out, s, workers=workers)
+    except (FileNotFoundError, ValueError) as err:
+        _fail(str(err))
+    typer.echo((out / "summary.md").read_text())
+    typer.echo(f"wrote {out / 'fig11.png'}, {out / 'summary.csv'}, {out / 'summary.md'}")
 
 
 @reproduce_app.command("sensitivity")
@@ -381,6 +466,40 @@ def reproduce_trigger(
         _fail(str(err))
     typer.echo((out / "trigger.md").read_text())
     typer.echo(f"wrote {out / 'trigger.png'}")
+
+
+@app.command("bookshelf")
+def bookshelf(
+    out: Annotated[Path, typer.Option(help="output directory (report.md, parts.json, pictures)")],
+    seed: Annotated[int, typer.Option(min=0, help="the job's only source of randomness")] = 0,
+    plates: Annotated[int, typer.Option(min=0, help="plates to plane (paper: 2)")] = 2,
+    bars: Annotated[int, typer.Option(min=0, help="bars to cut (paper: 2)")] = 2,
+    kanna_skill: Annotated[
+        Path | None, typer.Option(help="kanna skill (model.zip or agent dir); default: shipped")
+    ] = None,
+    hacksaw_skill: Annotated[
+        Path | None, typer.Option(help="hacksaw skill (model.zip or agent dir); default: shipped")
+    ] = None,
+) -> None:
+    """Build the bookshelf of paper IV-D with the learned skills: DIR/report.md and pictures."""
+    from latr.experiments.bookshelf import BookshelfConfig, BookshelfError, build
+    from latr.robot.render import ensure_gl
+
+    ensure_gl()
+    _check_out(out)
+    try:
+        config = BookshelfConfig(
+            plates=plates,
+            bars=bars,
+            seed=seed,
+            kanna_skill=None if kanna_skill is None else str(kanna_skill),
+            hacksaw_skill=None if hacksaw_skill is None else str(hacksaw_skill),
+        )
+        build(out, config)
+    except (BookshelfError, FileNotFoundError, ValueError) as err:
+        _fail(str(err))
+    typer.echo((out / "report.md").read_text().split("## The skills")[0])
+    typer.echo(f"wrote {out / 'report.md'}, {out / 'parts.json'} and the pictures")
 
 
 @app.command("compare")
@@ -481,10 +600,30 @@ def evaluate(
 def bench(
     frames: Annotated[int, typer.Option(min=10)] = 2000,
     warmup: Annotated[int, typer.Option(min=100)] = 1000,
+    sweep: Annotated[
+        bool,
+        typer.Option(
+            help="instead: update throughput of the fast backend, SB3 and raw PyTorch (seed-"
+            "updates/s)"
+        ),
+    ] = False,
+    updates: Annotated[
+        int, typer.Option(min=10, help="with --sweep: timed updates per variant")
+    ] = 1000,
 ) -> None:
-    """Per-frame latency (act + store + update + N_demo updates) beside plain SB3 DQN."""
+    """Per-frame latency (act + store + update + N_demo updates) of both backends, beside DQN."""
     from latr.experiments.learning_bench import BenchConfig, format_bench, run_bench
 
+    if sweep:
+        from latr.experiments.sweep_bench import (
+            SweepBenchConfig,
+            format_sweep_bench,
+            run_sweep_bench,
+        )
+
+        typer.echo(f"measuring {updates} updates per variant (150-150 tanh, batch 32) ...")
+        typer.echo(format_sweep_bench(run_sweep_bench(SweepBenchConfig(updates=updates))))
+        return
     typer.echo(f"measuring {frames} frames per variant after {warmup} warm-up frames ...")
     rows = run_bench(BenchConfig(frames=frames, warmup=warmup))
     typer.echo(format_bench(rows))
@@ -496,7 +635,7 @@ def _usage_errors() -> tuple[type[Exception], ...]:
     try:
         from typer._click.exceptions import ClickException
     except ImportError:  # pragma: no cover - Typer versions that use the click package
-        from click import ClickException  # type: ignore[no-redef]
+        from click import ClickException  # type: ignore[no-redef,assignment,unused-ignore]
     return (ClickException,)
 
 

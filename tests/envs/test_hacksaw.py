@@ -441,3 +441,22 @@ def test_the_shipped_classifier_rewards_expert_sawing_over_light_and_hard() -> N
     ]
     assert np.array_equal(runs[0]["judged"], runs[1]["judged"])
     assert np.array_equal(runs[0]["audio"], runs[1]["audio"])
+
+
+def test_a_deep_cut_gets_a_lowered_motion_and_still_cuts() -> None:
+    """The offline motion again, 25 mm lower, for a kerf 25 mm deep (``replan``)."""
+    from latr.envs.tools.hacksaw import stroke_plan
+
+    env = HacksawEnv(HacksawConfig(reward="oracle", keep_kerf=True, n_frames=40))
+    plan = stroke_plan(env.config.stroke, "workbench", (0.0, 0.0, -0.025))
+    np.testing.assert_allclose(plan.tool_pose[0, :3], env.plan.tool_pose[0, :3] - (0, 0, 0.025))
+    env.reset(seed=0)
+    with pytest.raises(HacksawError, match="between episodes"):
+        env.replan(plan)
+    play(env, [KEEP] * 40)  # the episode's end: now it may
+    env.saw.profile[:] = 0.025
+    env.replan(plan)
+    env.reset(seed=0)
+    assert env.sim.data.site_xpos[env.sim.model.site("tool_edge").id][2] < 0.795 - 0.02
+    _, _, infos = play(env, [0] * 10 + [KEEP] * 30)
+    assert not infos[-1]["fell"] and infos[-1]["depth_gain"] > 0.0

@@ -191,22 +191,33 @@ def test_the_verdict_names_each_missed_criterion() -> None:
     )
 
 
-def test_teaching_pushes_on_the_upper_arms(env: KannaEnv) -> None:
-    def push(left_forward: float):
-        force = np.array([[0.0, 0.0, 0.0], [left_forward, 0.0, 0.0]])
+def test_teaching_pushes_on_the_forearms(env: KannaEnv) -> None:
+    assert env.config.teacher_bodies == ("rarm_link3", "larm_link3")
+
+    def push(left_down: float):
+        force = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -left_down]])
         return lambda k, state: force * min(1.0, k / 10)
 
-    free, taught = env.run_teaching(push(0.0), seed=0), env.run_teaching(push(20.0), seed=0)
+    free, taught = env.run_teaching(push(0.0), seed=0), env.run_teaching(push(100.0), seed=0)
     assert free.states.shape == (61, 20) and taught.teacher_forces.shape == (60, 2, 3)
-    np.testing.assert_allclose(taught.teacher_forces[30], [[0, 0, 0], [20.0, 0, 0]])
+    np.testing.assert_allclose(taught.teacher_forces[30], [[0, 0, 0], [0, 0, -100.0]])
     assert taught.truncated[-1] and not taught.terminated.any()
     assert free.rewards[-1] == -1.0  # F_def alone skips
     left_free, left_taught = free.states[11:, 18].mean(), taught.states[11:, 18].mean()
-    assert left_taught > left_free + 1.0  # the wrist sensor sees robot + teacher
+    assert left_taught > left_free + 8.0  # the wrist sensor sees robot + teacher
+    assert taught.rewards[-1] == 1.0  # pressing the head down makes the stroke
     with pytest.raises(ResetNeeded):
         env.step(KEEP)
     with pytest.raises(KannaError, match=r"finite \[2, 3\]"):
         env.run_teaching(lambda k, s: np.zeros(3), seed=0)
+
+
+def test_a_push_on_the_upper_arm_barely_reaches_the_wrist() -> None:
+    env = KannaEnv(KannaConfig(teacher_bodies=("rarm_link2", "larm_link2")))
+    down = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -40.0]])
+    free = env.run_teaching(lambda k, s: 0.0 * down, seed=0)
+    pushed = env.run_teaching(lambda k, s: down * min(1.0, k / 10), seed=0)
+    assert abs(pushed.states[11:, 18].mean() - free.states[11:, 18].mean()) < 1.0
 
 
 def test_frame_costs_are_measured(env: KannaEnv) -> None:
@@ -215,3 +226,16 @@ def test_frame_costs_are_measured(env: KannaEnv) -> None:
     costs = env.frame_costs()
     assert costs["frames"] == 60
     assert 0 < costs["planer_ms"] < costs["total_ms"] < 100
+
+
+def test_a_board_placed_elsewhere_gets_its_own_motion() -> None:
+    board = dataclasses.replace(PlanerConfig(), board_center=(0.39, 0.0, 0.7725), fit_scene=True)
+    env = KannaEnv(KannaConfig(planer=board))
+    default = stroke_plan(env.config.stroke, "planer")
+    moved = stroke_plan(env.config.stroke, "planer", None, (0.05, 0.0))
+    np.testing.assert_allclose(moved.tool_pose[:, :3], default.tool_pose[:, :3] + (0.05, 0, 0))
+    env.replan(moved)
+    env.reset(seed=0)
+    assert env.sim.data.site_xpos[env.sim.model.site("tool_edge").id][0] > 0.43
+    _, info = press(env, EXPERT)
+    assert not info["fell"] and info["stroke"]["shaving_length"] > 0.05

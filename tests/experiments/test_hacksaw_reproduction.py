@@ -14,6 +14,7 @@ from latr.cli import app
 from latr.envs.tools.hacksaw import HacksawConfig
 from latr.experiments import hacksaw_reproduction as hacksaw
 from latr.experiments.hacksaw_reproduction import HacksawSettings, reproduce, summary_rows
+from latr.experiments.latr_settings import LATR_TYPES
 from latr.experiments.runner import DQNSettings, info_value, read_episodes
 from latr.teachers.kinesthetic import PersonModel
 
@@ -27,9 +28,7 @@ def tiny() -> HacksawSettings:
         HacksawSettings(),
         episodes=5,
         seeds=1,
-        improve_threshold=math.inf,
-        window=1,
-        interval=2,
+        latr=HacksawSettings().latr.with_params(improve_threshold=math.inf, window=1, interval=2),
         dqn=replace(DQNSettings(), net_arch=(16, 16), learning_starts=40),
         env=HacksawConfig(n_frames=20, reward="oracle"),
         person=PersonModel(min_good_frames=0, min_depth=0.0),
@@ -143,16 +142,19 @@ def test_missing_classifier_weights_are_refused_with_the_regenerate_hint(tmp_pat
     [
         ({"episodes": 0}, "episodes must be an integer >= 1, got 0"),
         ({"seeds": 0}, "seeds must be an integer >= 1"),
-        ({"improve_threshold": -1.0}, r"ir must be a number >= 0 \(or inf\)"),
-        ({"improve_threshold": math.nan}, "ir must be a number >= 0"),
+        ({"improve_threshold": -1.0}, r"ir must be a number in \[0, inf\]"),
+        ({"improve_threshold": math.nan}, "ir must be a number in"),
         ({"n_demo_ini": -1.0}, "n_demo_ini must be a finite number >= 0"),
         ({"window": 0}, "window k must be an integer >= 1"),
         ({"first_seed": -1}, "first_seed must be an integer >= 0"),
+        ({"latr": {"window": 5}}, "latr must be a LATRConfig"),
     ],
 )
 def test_bad_settings_are_refused(tiny, change, message) -> None:
+    own = {k: v for k, v in change.items() if k not in LATR_TYPES}
+    latr = {k: v for k, v in change.items() if k in LATR_TYPES}
     with pytest.raises(ValueError, match=message):
-        replace(tiny, **change)
+        replace(tiny, **own, **({"latr": tiny.latr.with_params(**latr)} if latr else {}))
 
 
 def test_the_paper_settings_and_the_quick_version() -> None:
@@ -182,7 +184,7 @@ def test_the_command_refuses_bad_inputs_with_one_line(tmp_path) -> None:
     _refused([*cmd, tmp_path / "file"], tmp_path, "--out", "is an existing file")
     _refused([*cmd, tmp_path / "file" / "s"], tmp_path, "lies below the file")
     _refused([*cmd, tmp_path / "s", "--reward", "ears"], tmp_path, "valid: oracle, classifier")
-    _refused([*cmd, tmp_path / "s", "--ir", "-1"], tmp_path, "ir must be a number >= 0")
+    _refused([*cmd, tmp_path / "s", "--ir", "-1"], tmp_path, "ir must be a number in [0, inf]")
     _refused([*cmd, tmp_path / "s", "--n-demo-ini", "-1"], tmp_path, "n_demo_ini must be")
     other = tmp_path / "other"
     other.mkdir()

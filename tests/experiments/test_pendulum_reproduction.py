@@ -10,6 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from latr.experiments.latr_settings import LATR_TYPES
 from latr.experiments.pendulum_results import (
     PendulumSettings,
     load_settings,
@@ -30,8 +31,7 @@ def tiny():
         episodes=12,
         seeds=1,
         irs=(math.inf,),
-        window=1,
-        interval=2,
+        latr=PendulumSettings().latr.with_params(window=1, interval=2),
         dqn=replace(DQNSettings(), net_arch=(16, 16), learning_starts=50),
     )
 
@@ -126,11 +126,14 @@ def test_an_unwritable_out_is_refused_before_anything_is_written(tmp_path, tiny)
         ({"irs": (), "include_dqn": False}, "nothing to run"),
         ({"n_demo_ini": -1.0}, "n_demo_ini must be a finite number >= 0"),
         ({"window": 0}, "window k must be an integer >= 1"),
+        ({"latr": None}, "latr must be a LATRConfig"),
     ],
 )
 def test_bad_settings_are_refused(tiny, change, message):
+    own = {k: v for k, v in change.items() if k not in LATR_TYPES}
+    latr = {k: v for k, v in change.items() if k in LATR_TYPES}
     with pytest.raises(ValueError, match=message):
-        replace(tiny, **change)
+        replace(tiny, **own, **({"latr": tiny.latr.with_params(**latr)} if latr else {}))
 
 
 @pytest.mark.parametrize(

@@ -56,8 +56,7 @@ def sweep(tmp_path_factory):
         seeds=1,
         irs=(1.0,),
         include_dqn=False,
-        window=1,
-        interval=2,
+        latr=PendulumSettings().latr.with_params(window=1, interval=2),
         dqn=replace(DQNSettings(), net_arch=(16, 16), learning_starts=50),
     )
     return reproduce(tmp_path_factory.mktemp("s") / "sweep", settings, 1, show_progress=False)

@@ -306,7 +306,9 @@ def test_model_save_and_latrdqn_load_keep_latr(tmp_path):
     model = _train(3, ir=10.0)
     model.save(tmp_path / "m")  # SB3 adds .zip
     back = LATRDQN.load(tmp_path / "m", env=gym.make(ENV_ID))
-    assert back.latr.config == model.latr.config and back.latr.config.improve_threshold == 10.0
+    assert (
+        back.latr.config == model.latr.config and back.latr.config.trigger.improve_threshold == 10.0
+    )
     assert back.latr.episode == model.latr.episode == 7
     assert back.latr.history == model.latr.history and back.latr.events == model.latr.events
     np.testing.assert_array_equal(

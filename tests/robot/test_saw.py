@@ -323,3 +323,38 @@ def test_toolsim_stroke_with_the_saw_cuts_and_the_wrists_feel_it() -> None:
     assert obs.cop_margin > 0.02
     assert np.isfinite(sim.data.qpos).all()
     assert mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_GEOM, "wood") >= 0
+
+
+def test_a_deep_kerf_lowers_the_wood_geom_beyond_the_margins_reach() -> None:
+    from latr.robot import humanoid
+
+    model = humanoid.load_model("workbench")
+    process = SawProcess()
+    process.bind(model)
+    wood = model.geom("wood").id
+    pos0 = model.geom_pos[wood].copy()
+    process.profile[:] = 0.025  # deeper than MARGIN_DEPTH
+    process.reset(keep_kerf=True)
+    assert model.geom_margin[wood] == pytest.approx(-sawmod.MARGIN_DEPTH)
+    assert model.geom_pos[wood][2] == pytest.approx(pos0[2] - (0.025 - sawmod.MARGIN_DEPTH))
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)  # the geom really moved (not placed at its body)
+    assert data.geom_xpos[wood][2] == pytest.approx(0.7725 - 0.015)
+    process.reset()  # a fresh cut puts it back
+    assert model.geom_margin[wood] == pytest.approx(0.0) and np.allclose(model.geom_pos[wood], pos0)
+
+
+def test_fit_scene_moves_and_resizes_the_wood_geom() -> None:
+    from latr.robot import humanoid
+
+    model = humanoid.load_model("workbench")
+    config = SawConfig(
+        block_center=(0.41, 0.01, 0.78), block_half_size=(0.0212, 0.15, 0.015), fit_scene=True
+    )
+    SawProcess(config).bind(model)  # checks the box: it fits now
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    wood = model.geom("wood").id
+    np.testing.assert_allclose(data.geom_xpos[wood], (0.41, 0.01, 0.78))
+    np.testing.assert_allclose(model.geom_size[wood], (0.0212, 0.15, 0.015))
+    assert model.geom_rbound[wood] == pytest.approx(np.linalg.norm((0.0212, 0.15, 0.015)))

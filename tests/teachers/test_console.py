@@ -19,6 +19,7 @@ def test_keys_and_arrows_map_to_actions():
     assert key_actions(2) == {"0": 0, "1": 1, "a": 0, "d": 1}
     assert key_actions(4) == {"0": 0, "1": 1, "2": 2, "3": 3}
     assert parse_keys("a\x1b[Cd\x1b[Dq") == ["a", "d", "d", "a", "q"]
+    assert parse_keys("\x1b[A\x1b[Bw") == ["up", "down", "w"]
     with pytest.raises(TeachingError, match="frame_seconds"):
         ConsoleConfig(frame_seconds=0)
 
@@ -27,7 +28,7 @@ def test_a_console_teacher_needs_a_terminal_and_few_actions(tmp_path):
     with open(tmp_path / "in.txt", "w+") as not_a_tty, pytest.raises(TeachingError, match="tty"):
         ConsoleTeacher("latr/SparseCartPole-v0", stdin=not_a_tty)
     with pytest.raises(TeachingError, match="at most 10"):
-        ConsoleTeacher("latr/Hacksaw-v0")  # 25 actions
+        ConsoleTeacher("Pendulum-v1")  # continuous actions
 
 
 def _train(tmp_path, name):
@@ -109,3 +110,41 @@ def test_train_names_a_bad_console_pace(tmp_path, pace, words):
     res = CliRunner().invoke(app, [*args, "--episodes", "2"])
     assert res.exit_code == 2 and words in res.output, res.output
     assert not (tmp_path / "r").exists()
+
+
+TOOL_SCRIPT = """
+import numpy as np
+from latr.teachers.console import ConsoleConfig, ConsoleTeacher
+t = ConsoleTeacher("latr/Hacksaw-v0", ConsoleConfig(frame_seconds=0.03))
+d = t.demonstrate(np.random.default_rng(0))
+if d is None:
+    print("RESULT none")
+else:
+    press = d.next_obs[40:, [16, 18]].mean(axis=0)
+    print("RESULT stored", len(d.obs), len(d.hidden_actions), "press %.1f %.1f" % tuple(press))
+"""
+
+
+def test_the_hacksaw_is_taught_from_the_terminal_by_pushing_the_forearms():
+    """Keys raise the push on each forearm; the wrists measure the resultant press."""
+    child = pexpect.spawn(
+        sys.executable,
+        ["-c", TOOL_SCRIPT],
+        encoding="utf-8",
+        timeout=120,
+        env={**__import__("os").environ, "MUJOCO_GL": "egl"},
+    )
+    child.expect("Push on the robot's forearms")
+    child.expect("Press Enter")
+    child.sendline("")
+    child.expect("frame 1:")
+    for _ in range(8):  # +40 N on each forearm, five newtons a press
+        child.send("w")
+        child.send("\x1b[A")
+    child.expect("push right 40 N, left 40 N")
+    child.expect("Was the teaching successful")
+    child.sendline("y")
+    child.expect(r"RESULT stored 80 80 press ([0-9.]+) ([0-9.]+)")
+    right, left = float(child.match.group(1)), float(child.match.group(2))
+    assert right > 11.0 and left > 11.0  # about 7.6 N without a push, 14 N at 40 N
+    child.expect(pexpect.EOF)

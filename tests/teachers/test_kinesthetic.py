@@ -151,7 +151,7 @@ def test_latr_stores_no_failed_teaching_and_labels_with_its_estimator() -> None:
     model.teacher = good
     learn_episodes(model, 2)
     assert latr.n_requests == 2 and latr.n_taught == 1 and len(latr.demo_buffer) == 20
-    assert latr.history[-1].n_demo == latr.config.n_demo_ini  # taught at e = 6
+    assert latr.history[-1].n_demo == latr.config.schedule.n_demo_ini  # taught at e = 6
     # the learner's labels are its estimator's, never the teacher's hidden actions
     buf = latr.demo_buffer
     est = latr.estimator.estimate(buf.observations[:20], buf.next_observations[:20])

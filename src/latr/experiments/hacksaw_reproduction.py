@@ -29,7 +29,7 @@ import hashlib
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -40,9 +40,10 @@ from latr.envs.tools.hacksaw import HacksawConfig
 from latr.experiments import sweep
 from latr.experiments.figures import save_figure, subplots
 from latr.experiments.files import check_writable_dir, read_json_object, write_text_atomic
-from latr.experiments.runner import DQNSettings, TrainSpec
+from latr.experiments.latr_settings import settings_dict
+from latr.experiments.runner import DQNSettings
 from latr.experiments.sweep import RunKey, plot_reward_band
-from latr.experiments.tables import markdown_row, markdown_table, write_rows_csv
+from latr.experiments.tables import markdown_row, markdown_table, mean_sd_rows, write_rows_csv
 from latr.learners.sb3 import LATRConfig
 from latr.teachers.kinesthetic import PersonModel
 
@@ -70,6 +71,37 @@ def hacksaw_dqn() -> DQNSettings:
     return replace(DQNSettings(), learning_starts=400)
 
 
+def hacksaw_latr() -> LATRConfig:
+    """LATR on the hacksaw; the paper gives no ir, N_demo_ini or r_d for this task.
+
+    - ir = 1.0, the pendulum's middle value: ask whenever the mean reward of the last k
+      strokes is not above that of the k + 1 before, i.e. whenever the robot stopped improving,
+      the paper's motivation for a request. The paper's 17 requests of at most 20 possible
+      checks (e = 15, 20, ..., 110 with k = m = 5) say its robot asked at about 85 % of the
+      checks; ir = 1 asks at a plateau about half the time, so expect fewer (``--ir 10`` asks
+      at every check).
+    - k = m = 5 (paper IV-A; IV-C: "other parameters in the LATR were the same as in the
+      hacksaw experiment", read as the pendulum's).
+    - rule: Algorithm 2's ratio (:mod:`latr.core.trigger`). Stroke rewards are counts of 0-80
+      frames, never negative, so the ratio keeps its meaning; ``<=`` as printed (ties are rare
+      with 0-80 rewards).
+    - N_demo_ini = 10, the pendulum's: 10 demonstration updates per frame after a teaching, 11
+      updates a frame in all, about 15 ms of the 20 ms frame with the 150-150 network
+      (``latr bench``): what fits the paper's 50 Hz learning frame.
+    - r_d = 2: N_demo falls from 10 to 0 in 5 episodes, so one teaching's updates end when the
+      next check (m = 5) comes.
+    - demonstration updates also during SB3's warm-up; no teaching can come that early with
+      k = m = 5.
+    - demonstrations labelled by the estimator (Algorithm 4); ``demo_labels="hidden"`` is an
+      ablation with the simulated person's true force changes (what LATR would learn with a
+      perfect estimator).
+    - the estimator of paper IV-A-1: one hidden layer of 100 ReLU, Adam 1e-3.
+
+    These are :class:`LATRConfig`'s defaults.
+    """
+    return LATRConfig()
+
+
 @dataclass(frozen=True)
 class HacksawSettings:
     """The sweep of paper IV-B and every choice the paper leaves open for it."""
@@ -80,37 +112,9 @@ class HacksawSettings:
     """Runs per algorithm (paper: three sets); run i uses seed ``first_seed + i``."""
     include_dqn: bool = True
     """Also run the DQN baseline (paper: yes)."""
-    improve_threshold: float = 1.0
-    """ir (not given for the hacksaw). 1.0, the pendulum's middle value: ask whenever the mean
-    reward of the last k strokes is not above that of the k + 1 before, i.e. whenever the robot
-    stopped improving, the paper's motivation for a request. The paper's 17 requests of at most
-    20 possible checks (e = 15, 20, ..., 110 with k = m = 5) say its robot asked at about 85 % of
-    the checks; ir = 1 asks at a plateau about half the time, so expect fewer (``--ir 10`` asks
-    at every check)."""
-    window: int = 5
-    """k of checkTeaching (paper IV-A: 5; IV-C: "other parameters in the LATR were the same as
-    in the hacksaw experiment", read as the pendulum's)."""
-    interval: int = 5
-    """m, check every m-th episode (paper IV-A: 5)."""
-    rule: str = "paper"
-    """checkTeaching's rule (:mod:`latr.core.trigger`): Algorithm 2's ratio. Stroke rewards are
-    counts of 0-80 frames, never negative, so the ratio keeps its meaning."""
-    strict: bool = False
-    """Request on ratio < ir instead of Algorithm 2's <= (ties are rare with 0-80 rewards)."""
-    n_demo_ini: float = 10.0
-    """N_demo_ini (not in the paper): the pendulum's, 10 demonstration updates per frame after a
-    teaching, 11 updates a frame in all, about 15 ms of the 20 ms frame with the 150-150 network
-    (``latr bench``): what fits the paper's 50 Hz learning frame."""
-    decay_ratio: float = 2.0
-    """r_d (not in the paper): N_demo falls from 10 to 0 in 5 episodes, so one teaching's
-    updates end when the next check (m = 5) comes."""
-    demo_updates_in_warmup: bool = True
-    """Demonstration updates also during SB3's warm-up (``LATRConfig.demo_updates_in_warmup``);
-    no teaching can come that early with k = m = 5."""
-    demo_labels: str = "estimator"
-    """How the teachings get their actions (``LATRConfig.demo_labels``): the estimator
-    (Algorithm 4); ``"hidden"`` is an ablation with the simulated person's true force changes
-    (what LATR would learn with a perfect estimator)."""
+    latr: LATRConfig = field(default_factory=lambda: hacksaw_latr())
+    """LATR's parameters (:func:`hacksaw_latr`, each choice with its reason); each run sets its
+    own seed (LATR's and the estimator's)."""
     dqn: DQNSettings = field(default_factory=hacksaw_dqn)
     """Q-learning of both algorithms (not given for the hacksaw): the pendulum's (paper IV-A-1,
     "LATR and DQN shares the same network structures"), a 150-150 tanh Q-network, Adam 1e-3,
@@ -119,8 +123,6 @@ class HacksawSettings:
     5 strokes of random actions (SB3's warm-up) fill the replay buffer before the first
     update; the buffer (200 000) holds all 8 800 frames of a run; target copies every 100
     frames (1.25 strokes)."""
-    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
-    """The action estimator (paper IV-A-1: one hidden layer of 100 ReLU, Adam 1e-3)."""
     env: HacksawConfig = field(default_factory=HacksawConfig)
     """The task (``latr/Hacksaw-v0``); its ``reward`` is the judge: the sound classifier by
     default, the paper's reward, and ``oracle`` on request (``--reward oracle``)."""
@@ -150,9 +152,9 @@ class HacksawSettings:
             raise ValueError(f"first_seed must be an integer >= 0, got {self.first_seed!r}")
         if self.first_seed < 0:
             raise ValueError(f"first_seed must be an integer >= 0, got {self.first_seed!r}")
-        if not self.improve_threshold >= 0:  # also refuses NaN
-            raise ValueError(f"ir must be a number >= 0 (or inf), got {self.improve_threshold}")
-        self.latr_config(self.first_seed)  # k, m, rule, N_demo_ini, r_d, estimator
+        if not isinstance(self.latr, LATRConfig):
+            raise ValueError(f"latr must be a LATRConfig, got {self.latr!r}")
+        self.latr_config(self.first_seed)
 
     @classmethod
     def quick(cls) -> HacksawSettings:
@@ -166,27 +168,66 @@ class HacksawSettings:
         return cls(
             episodes=8,
             seeds=1,
-            window=1,
-            interval=4,
+            latr=hacksaw_latr().with_params(window=1, interval=4),
             dqn=replace(hacksaw_dqn(), learning_starts=160),
             baseline_strokes=2,
         )
 
     def latr_config(self, seed: int) -> LATRConfig:
-        """LATR's parameters for the run of ``seed``."""
-        return LATRConfig(
-            window=self.window,
-            improve_threshold=self.improve_threshold,
-            interval=self.interval,
-            rule=self.rule,  # type: ignore[arg-type]
-            n_demo_ini=self.n_demo_ini,
-            decay_ratio=self.decay_ratio,
-            estimator=replace(self.estimator, seed=seed),
-            seed=seed,
-            strict=self.strict,
-            demo_updates_in_warmup=self.demo_updates_in_warmup,
-            demo_labels=self.demo_labels,
-        )
+        """LATR's parameters for the run of ``seed``: ``latr`` with the run's seeds."""
+        estimator = replace(self.latr.estimator, seed=seed)
+        return self.latr.with_params(seed=seed, estimator=estimator)
+
+    # LATR's values by name, read-only (set them in ``latr``)
+    @property
+    def improve_threshold(self) -> float:
+        """LATR's ir (``latr.trigger``)."""
+        return self.latr.trigger.improve_threshold
+
+    @property
+    def window(self) -> int:
+        """LATR's k (``latr.trigger``)."""
+        return self.latr.trigger.window
+
+    @property
+    def interval(self) -> int:
+        """LATR's m (``latr.trigger``)."""
+        return self.latr.trigger.interval
+
+    @property
+    def rule(self) -> str:
+        """The rule of checkTeaching (``latr.trigger``)."""
+        return self.latr.trigger.rule
+
+    @property
+    def strict(self) -> bool:
+        """Whether checkTeaching compares strictly (``latr.trigger``)."""
+        return self.latr.trigger.strict
+
+    @property
+    def n_demo_ini(self) -> float:
+        """N_demo_ini (``latr.schedule``)."""
+        return self.latr.schedule.n_demo_ini
+
+    @property
+    def decay_ratio(self) -> float:
+        """r_d (``latr.schedule``)."""
+        return self.latr.schedule.decay_ratio
+
+    @property
+    def demo_updates_in_warmup(self) -> bool:
+        """``latr.demo_updates_in_warmup``."""
+        return self.latr.demo_updates_in_warmup
+
+    @property
+    def demo_labels(self) -> str:
+        """``latr.demo_labels``."""
+        return self.latr.demo_labels
+
+    @property
+    def estimator(self) -> EstimatorConfig:
+        """``latr.estimator``."""
+        return self.latr.estimator
 
     def runs(self) -> list[RunKey]:
         """All runs, seed-major so that partial results cover both algorithms."""
@@ -194,11 +235,15 @@ class HacksawSettings:
         return [RunKey(a, self.first_seed + i) for i in range(self.seeds) for a in algos]
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-able form (``inf`` written as the string ``"inf"``)."""
-        d = asdict(self)
-        if math.isinf(self.improve_threshold):
-            d["improve_threshold"] = "inf"
-        return d
+        """JSON-able form, LATR's values beside the sweep's (``inf`` written as ``"inf"``)."""
+        return settings_dict(self, LATR_KEYS, ("seed",))
+
+
+LATR_KEYS = (
+    *("improve_threshold", "window", "interval", "rule", "strict", "n_demo_ini", "decay_ratio"),
+    *("demo_updates_in_warmup", "demo_labels", "estimator"),
+)
+"""LATR's keys every hacksaw ``settings.json`` holds (:func:`latr_entries`)."""
 
 
 PACKAGE_WEIGHTS = "package:latr/data/saw_classifier.pt"
@@ -261,28 +306,11 @@ def _run_worker(
     key: RunKey, settings: HacksawSettings, out: str, progress: Any | None
 ) -> dict[str, Any]:
     """Worker process body: one run of the sweep."""
-    from latr.experiments.runner import run_training
     from latr.teachers.kinesthetic import KinestheticTeacher
 
     latr = key.algo == "latr"
-    spec = TrainSpec(
-        env_id=ENV_ID,
-        algorithm="dqn",
-        latr=settings.latr_config(key.seed) if latr else None,
-        seed=key.seed,
-        episodes=settings.episodes,
-        dqn=settings.dqn,
-        env_kwargs={"config": settings.env},
-        info_keys=INFO_KEYS,
-    )
     teacher = KinestheticTeacher(settings.env, settings.person) if latr else None
-
-    def report(n: int) -> None:
-        if progress is not None:
-            progress.put((key.algo, key.seed, n))
-
-    run_dir = sweep.fresh_run_dir(key, Path(out))  # an interrupted attempt starts again
-    return run_training(spec, run_dir, teacher=teacher, on_episode=report)
+    return sweep.tool_run(key, settings, out, progress, ENV_ID, INFO_KEYS, teacher)
 
 
 def _finished_line(key: RunKey, summary: dict[str, Any]) -> str:
@@ -535,14 +563,8 @@ def summary_markdown(
         "",
         *markdown_table(["algorithm", "runs", *(t for _, t in SUMMARY_COLUMNS)], []),
     ]
-    for algo in dict.fromkeys(r["algorithm"] for r in rows):
-        mine = [r for r in rows if r["algorithm"] == algo]
-        cells = []
-        for key, _ in SUMMARY_COLUMNS:
-            x = np.array([float(r[key]) if r[key] != "" else math.nan for r in mine])
-            x = x[~np.isnan(x)]
-            cells.append(f"{x.mean():.3g} +- {x.std():.2g}" if len(x) else "-")
-        lines.append(markdown_row([algo, len(mine), *cells]))
+    for cells in mean_sd_rows(rows, [key for key, _ in SUMMARY_COLUMNS]):
+        lines.append(markdown_row(cells))
     if baseline is not None:
         lines += [
             "",

@@ -1,5 +1,8 @@
 """``latr bench``: per-frame learning latency of LATR against plain SB3 DQN (paper IV-A-1).
 
+Both backends are measured: SB3 (:mod:`latr.learners.sb3`) and the fast backend
+(:mod:`latr.learners.fast`) with one run, as on the robot.
+
 A learning frame is one pass of Algorithm 1's inner loop: act (epsilon-greedy), step the
 environment, store the transition, one update from the replay buffer, then N_demo updates from
 the demonstration buffer (and, at an episode's end, the estimator's fit and relabelling). The
@@ -70,6 +73,7 @@ class BenchConfig:
         n_demos: N_demo values of the LATR variants (the issue's 0, 10, 20).
         threads: torch threads (1 = one learner per core, as the reproduction runs).
         seed: seed of every variant.
+        fast: also measure the fast backend (:mod:`latr.learners.fast`, one run) at each N_demo.
     """
 
     frames: int = 2000
@@ -77,6 +81,7 @@ class BenchConfig:
     n_demos: tuple[int, ...] = (0, 10, 20)
     threads: int = 1
     seed: int = 0
+    fast: bool = True
 
 
 def _measure(
@@ -123,9 +128,60 @@ def run_bench(cfg: BenchConfig | None = None) -> list[BenchRow]:
             model.latr.demo_buffer.add(demo)
         model.latr.demo_buffer.relabel(model.latr.estimator)
         model.latr.e_prev = 1  # as if taught: N_demo = floor(n - 0 * (e - 1)) = n
-        model.latr.n_demo = latr_cfg.schedule().n_demo(1, 1)
+        model.latr.n_demo = latr_cfg.schedule.n_demo(1, 1)
         rows.append(_measure(model, cfg, f"LATR N_demo={n}", n))
+    if cfg.fast:
+        rows += [_measure_fast(cfg, n) for n in cfg.n_demos]
     return rows
+
+
+def _measure_fast(cfg: BenchConfig, n: int) -> BenchRow:
+    """One LATR run of the fast backend (R = 1), set up as the SB3 variants are."""
+    from latr.learners.fast import DQNParams, FastDQN, RunSpec
+    from latr.teachers.recorded import default_pendulum_teacher
+
+    d = replace(DQNSettings(), learning_starts=cfg.warmup // 2)
+    params = DQNParams(
+        net_arch=d.net_arch,
+        activation=d.activation,
+        gamma=d.gamma,
+        epsilon=d.epsilon,
+        learning_rate=d.learning_rate,
+        batch_size=d.batch_size,
+        learning_starts=d.learning_starts,
+        target_update_interval=d.target_update_interval,
+    )
+    latr_cfg = LATRConfig(improve_threshold=0.0, n_demo_ini=float(n), decay_ratio=0.0)
+    horizon = cfg.warmup + cfg.frames + 1
+    batch = FastDQN(
+        lambda: gym.make(ENV_ID), [RunSpec(cfg.seed, latr_cfg)], params, horizon=horizon
+    )
+    loop = batch.loops[0]
+    assert loop is not None
+    teacher, rng = default_pendulum_teacher(), np.random.default_rng(cfg.seed)
+    for _ in range(10):  # ten expert episodes in the demonstration buffer
+        demo = teacher.demonstrate(rng)
+        assert demo is not None
+        loop.demo_buffer.add(demo)
+    loop.demo_buffer.relabel(loop.estimator)
+    loop.e_prev, loop.n_demo = 1, latr_cfg.schedule.n_demo(1, 1)
+    for _ in range(cfg.warmup):
+        batch.step_frames()
+    updates0, times = int(batch.updates[0]), []
+    for _ in range(cfg.frames):
+        t0 = time.perf_counter()
+        batch.step_frames()
+        times.append(time.perf_counter() - t0)
+    t = np.array(times) * 1e3
+    return BenchRow(
+        f"fast N_demo={n}",
+        n,
+        float(t.mean()),
+        float(np.percentile(t, 50)),
+        float(np.percentile(t, 99)),
+        float(t.max()),
+        (int(batch.updates[0]) - updates0) / cfg.frames,
+    )
 
 
 def format_bench(rows: list[BenchRow]) -> str:

@@ -12,7 +12,7 @@ drawn from its finished runs (:func:`write_results`)::
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +22,7 @@ from latr.core.estimator import EstimatorConfig
 from latr.experiments import sweep
 from latr.experiments.figures import save_figure, subplots
 from latr.experiments.files import read_json_object, write_text_atomic
+from latr.experiments.latr_settings import read_latr_entries, settings_dict
 from latr.experiments.runner import DQNSettings
 from latr.experiments.sweep import plot_reward_band
 from latr.experiments.tables import markdown_table, write_rows_csv
@@ -43,16 +44,14 @@ class PendulumSettings:
         seeds: runs per algorithm (paper: 10 sets).
         irs: LATR's improve thresholds (paper: 0.5, 1.0, 10.0).
         include_dqn: also run the plain DQN baseline.
-        window: k (paper: 5).
-        interval: m (paper: 5).
-        rule: checkTeaching's rule (``"paper"`` reproduces Table I).
-        n_demo_ini: N_demo_ini (not in the paper; see docs/results/pendulum/sensitivity.md).
-        decay_ratio: r_d (not in the paper).
-        demo_updates_in_warmup: make the demonstration updates during SB3's warm-up too
-            (``LATRConfig.demo_updates_in_warmup``; settings written before this option existed
-            read as False, the behaviour that produced them).
+        latr: LATR's parameters of every LATR run, the defaults of :class:`LATRConfig`: k = m = 5
+            and Algorithm 2's rule (paper IV-A; ``"paper"`` reproduces Table I), N_demo_ini = 10
+            and r_d = 2 (not in the paper; see docs/results/pendulum/sensitivity.md), the
+            estimator of paper IV-A (100 ReLU, Adam 1e-3), demonstration updates also during
+            SB3's warm-up (settings written before that option existed read as False, the
+            behaviour that produced them). Each run sets its own ir (from ``irs``) and seed
+            (LATR's and the estimator's): ``latr``'s are not used.
         dqn: the shared Q-learning settings (paper: 150-150 tanh, gamma 0.95, eps 0.2, Adam 1e-3).
-        estimator: the action estimator (paper: 100 ReLU, Adam 1e-3).
         first_seed: seed of the first run; run i uses first_seed + i.
     """
 
@@ -60,14 +59,8 @@ class PendulumSettings:
     seeds: int = 10
     irs: tuple[float, ...] = (0.5, 1.0, 10.0)
     include_dqn: bool = True
-    window: int = 5
-    interval: int = 5
-    rule: str = "paper"
-    n_demo_ini: float = 10.0
-    decay_ratio: float = 2.0
-    demo_updates_in_warmup: bool = True
+    latr: LATRConfig = field(default_factory=LATRConfig)
     dqn: DQNSettings = field(default_factory=DQNSettings)
-    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     first_seed: int = 0
 
     def __post_init__(self) -> None:
@@ -80,7 +73,9 @@ class PendulumSettings:
             raise ValueError(f"ir must be a number >= 0 (or inf), got {list(self.irs)}")
         if not self.irs and not self.include_dqn:
             raise ValueError("nothing to run: no ir given and the DQN baseline left out")
-        for ir in self.irs:  # LATR's k, m, rule, N_demo_ini, r_d and estimator
+        if not isinstance(self.latr, LATRConfig):
+            raise ValueError(f"latr must be a LATRConfig, got {self.latr!r}")
+        for ir in self.irs:
             self.latr_config(ir, self.first_seed)
 
     @classmethod
@@ -89,18 +84,9 @@ class PendulumSettings:
         return cls(episodes=40, seeds=2, dqn=replace(DQNSettings(), learning_starts=200))
 
     def latr_config(self, ir: float, seed: int) -> LATRConfig:
-        """LATR's parameters for one run."""
-        return LATRConfig(
-            window=self.window,
-            improve_threshold=ir,
-            interval=self.interval,
-            rule=self.rule,  # type: ignore[arg-type]
-            n_demo_ini=self.n_demo_ini,
-            decay_ratio=self.decay_ratio,
-            estimator=replace(self.estimator, seed=seed),
-            seed=seed,
-            demo_updates_in_warmup=self.demo_updates_in_warmup,
-        )
+        """LATR's parameters for one run: ``latr`` with the run's ir and seed."""
+        estimator = replace(self.latr.estimator, seed=seed)
+        return self.latr.with_params(improve_threshold=ir, seed=seed, estimator=estimator)
 
     def runs(self) -> list[RunKey]:
         """All runs, seed-major so that partial results cover every algorithm."""
@@ -108,8 +94,17 @@ class PendulumSettings:
         return [RunKey(a, self.first_seed + i) for i in range(self.seeds) for a in algos]
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-able form."""
-        return asdict(self)
+        """JSON-able form, LATR's values beside the sweep's (see ``latr_settings``)."""
+        return settings_dict(self, LATR_KEYS, LATR_PER_RUN)
+
+
+LATR_KEYS = (
+    *("window", "interval", "rule", "n_demo_ini", "decay_ratio"),
+    *("demo_updates_in_warmup", "estimator"),
+)
+"""LATR's keys every pendulum ``settings.json`` holds (:func:`latr_entries`)."""
+LATR_PER_RUN = ("improve_threshold", "seed")
+"""LATR's values each run sets itself (``irs``; the run's seed)."""
 
 
 def settings_from_dict(d: dict[str, Any]) -> PendulumSettings:
@@ -123,20 +118,34 @@ def settings_from_dict(d: dict[str, Any]) -> PendulumSettings:
     d.pop("warmup_actions", None)
     # written before the option existed: demonstration updates waited for learning_starts
     d.setdefault("demo_updates_in_warmup", False)
-    values = _fields_of(PendulumSettings, d, "")
-    values["dqn"] = DQNSettings(**_fields_of(DQNSettings, d["dqn"], "dqn."))
-    values["estimator"] = EstimatorConfig(
-        **_fields_of(EstimatorConfig, d["estimator"], "estimator.")
+    latr, missing = read_latr_entries(
+        d,
+        LATR_KEYS,
+        LATR_PER_RUN,
+        _typed,
+        lambda e: EstimatorConfig(**_fields_of(EstimatorConfig, e, "estimator.")),
     )
-    return PendulumSettings(**values)
+    values = _fields_of(PendulumSettings, d, "", embedded=("latr",), missing=missing)
+    values["dqn"] = DQNSettings(**_fields_of(DQNSettings, d["dqn"], "dqn."))
+    return PendulumSettings(latr=latr, **values)
 
 
-def _fields_of(cls: type[Any], d: Any, prefix: str) -> dict[str, Any]:
-    """The keyword arguments of dataclass ``cls`` in ``d``, each checked against its type."""
+def _fields_of(
+    cls: type[Any],
+    d: Any,
+    prefix: str,
+    embedded: tuple[str, ...] = (),
+    missing: list[str] | None = None,
+) -> dict[str, Any]:
+    """The keyword arguments of dataclass ``cls`` in ``d``, each checked against its type.
+
+    ``embedded``: fields read apart (not keys of ``d``); ``missing``: keys already found
+    missing, reported with this class's own.
+    """
     if not isinstance(d, dict):
         raise ValueError(f"{prefix.rstrip('.') or 'the settings'} must be an object, got {d!r}")
-    names = {f.name: f for f in fields(cls)}
-    missing = [n for n in names if n not in d]
+    names = {f.name: f for f in fields(cls) if f.name not in embedded}
+    missing = [*[n for n in names if n not in d], *(missing or [])]
     unknown = [k for k in d if k not in names]
     problems = []
     if missing:

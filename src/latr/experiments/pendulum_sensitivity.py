@@ -54,11 +54,14 @@ def sensitivity(
     out = Path(out)
     sweep.check_workers(workers)
     base = replace(PendulumSettings(), include_dqn=False, irs=(ir,), seeds=seeds, episodes=episodes)
-    points = [replace(base, n_demo_ini=n_ini, decay_ratio=r_d) for n_ini, r_d in grid]
+    points = [
+        replace(base, latr=base.latr.with_params(n_demo_ini=n_ini, decay_ratio=r_d))
+        for n_ini, r_d in grid
+    ]
     check_writable_dir(out)
     results = []
     for s in points:
-        n_ini, r_d = s.n_demo_ini, s.decay_ratio
+        n_ini, r_d = s.latr.schedule.n_demo_ini, s.latr.schedule.decay_ratio
         d = out / f"ndemo{n_ini:g}_rd{r_d:g}"
         reproduce(d, s, workers=workers, show_progress=show_progress)
         runs = load_sweep(d, s).get(algo_name(ir), [])

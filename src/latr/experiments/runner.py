@@ -318,6 +318,9 @@ def run_training(
         raise LATRError(f"info_keys {clash} clash with the columns of episodes.csv")
     env = gym.make(spec.env_id, **spec.env_kwargs)
     model = build_model(spec, env, teacher)
+    watch = getattr(teacher, "watch", None)
+    if callable(watch):  # a teacher with a live view of the training (the browser console)
+        watch(model)
     out.mkdir(parents=True, exist_ok=True)
     if spec.tensorboard:
         from stable_baselines3.common.logger import configure

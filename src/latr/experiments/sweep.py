@@ -231,6 +231,43 @@ def run_all(
     manager.shutdown()
 
 
+def tool_run(
+    key: RunKey,
+    settings: Any,
+    out: str,
+    progress: Any | None,
+    env_id: str,
+    info_keys: tuple[str, ...],
+    teacher: Any | None,
+) -> dict[str, Any]:
+    """Worker body of a tool's reproduction (hacksaw, kanna): one run of LATR or DQN.
+
+    ``settings`` gives ``episodes``, ``dqn``, ``env`` (the environment's config) and
+    ``latr_config(seed)``; ``teacher`` teaches the ``latr`` runs. The run goes into a fresh
+    directory (an interrupted attempt starts again), its episodes reported to ``progress``.
+    """
+    from latr.experiments.runner import TrainSpec, run_training
+
+    latr = key.algo == "latr"
+    spec = TrainSpec(
+        env_id=env_id,
+        algorithm="dqn",
+        latr=settings.latr_config(key.seed) if latr else None,
+        seed=key.seed,
+        episodes=settings.episodes,
+        dqn=settings.dqn,
+        env_kwargs={"config": settings.env},
+        info_keys=info_keys,
+    )
+
+    def report(n: int) -> None:
+        if progress is not None:
+            progress.put((key.algo, key.seed, n))
+
+    run_dir = fresh_run_dir(key, Path(out))
+    return run_training(spec, run_dir, teacher=teacher if latr else None, on_episode=report)
+
+
 def moving_average(x: np.ndarray, window: int) -> np.ndarray:
     """Trailing mean over up to ``window`` values, same length as ``x``."""
     c = np.cumsum(np.insert(np.asarray(x, dtype=float), 0, 0.0))

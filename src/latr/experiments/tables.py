@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from latr.experiments.files import write_text_atomic
 
@@ -62,4 +65,24 @@ def markdown_table(
     return [markdown_row(header), separator, *(markdown_row(r) for r in rows)]
 
 
-__all__ = ["csv_text", "markdown_row", "markdown_table", "write_rows_csv"]
+def mean_sd_rows(
+    rows: Sequence[dict[str, Any]], keys: Sequence[str], group: str = "algorithm"
+) -> list[list[Any]]:
+    """One table row per value of ``group``, in order of first appearance.
+
+    The row is the value, its count of rows and ``"mean +- sd"`` of each of ``keys`` over them
+    (empty cells left out; ``-`` where none is left).
+    """
+    out = []
+    for name in dict.fromkeys(r[group] for r in rows):
+        mine = [r for r in rows if r[group] == name]
+        cells = []
+        for key in keys:
+            x = np.array([float(r[key]) if r[key] != "" else math.nan for r in mine])
+            x = x[~np.isnan(x)]
+            cells.append(f"{x.mean():.3g} +- {x.std():.2g}" if len(x) else "-")
+        out.append([name, len(mine), *cells])
+    return out
+
+
+__all__ = ["csv_text", "markdown_row", "markdown_table", "mean_sd_rows", "write_rows_csv"]

@@ -110,7 +110,7 @@ def measured_rows(sweep: Path) -> list[dict[str, Any]]:
         if not latr:
             continue  # plain DQN: never asks
         try:
-            own = LATRConfig.from_dict(latr).trigger()
+            own = LATRConfig.from_dict(latr).trigger
         except (ValueError, TypeError, KeyError, AttributeError) as err:
             raise ValueError(f"{summary_file}: 'latr' is not LATR's parameters ({err!r})") from err
         ep = read_episodes(summary_file.parent)

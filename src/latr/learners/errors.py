@@ -1,7 +1,10 @@
-"""The learners' exception, kept apart so that every learner module can raise it."""
+"""The learners' exception, kept apart so that every learner module can raise it.
+
+It is :class:`latr.core.loop.LATRError`, defined beside LATR's loop and config, which raise it too.
+"""
 
 from __future__ import annotations
 
+from latr.core.loop import LATRError
 
-class LATRError(ValueError):
-    """LATR used with an algorithm, space or setting it does not support, or a bad agent file."""
+__all__ = ["LATRError"]

@@ -1,27 +1,21 @@
-"""LATR over Stable-Baselines3 off-policy algorithms (paper III, Algorithm 1).
+"""LATR over Stable-Baselines3 off-policy algorithms: a thin adapter over :mod:`latr.core.loop`.
 
 :func:`latr_class` turns any SB3 :class:`~stable_baselines3.common.off_policy_algorithm.
 OffPolicyAlgorithm` that learns from a replay buffer (DQN, QR-DQN, DDPG, TD3, SAC) into its LATR
 version; :data:`LATRDQN` is the one the paper uses. SB3's own loop (``learn``) still runs the
-episodes; LATR adds three hooks to it:
+episodes; the mixin calls Algorithm 1's steps (:class:`latr.core.loop.LATRLoop`) from three of
+its hooks:
 
-- at the start of episode e (Algorithm 1, lines 4-8): every m-th episode ``checkTeaching``; on a
-  request the teacher is asked for one teaching, whose state transitions go to the
-  demonstration buffer (a failed teaching, ``None``, stores nothing) and e_prev <- e;
+- at the start of episode e (Algorithm 1, lines 4-8): :meth:`~latr.core.loop.LATRLoop.
+  start_episode`, before the episode's first action;
 - every frame (lines 14-15): after the algorithm's own ``train(gradient_steps)`` from the replay
   buffer, ``N_demo * gradient_steps`` more updates with the *same* ``train`` sampled from the
   demonstration buffer. With DQN's ``train_freq=1, gradient_steps=1`` that is the paper's
   1 + N_demo updates per frame; other settings keep the ratio of N_demo demonstration updates per
   replay update;
-- at the end of every episode (line 17, Algorithm 4): the action estimator is trained on random
-  minibatches of the replay buffer and relabels every demonstration transition.
-
-Choices the paper leaves open, all documented in :class:`LATRConfig`:
-
-- a new teaching is labelled as soon as it is stored, with the estimator trained at the end of
-  the previous episode, so that the teaching episode (when N_demo is highest) can use it;
-- ``checkTeaching`` reads the totals of the learner's own finished episodes (teachings are not
-  episodes of the learner and add no reward to that list).
+- at the end of every episode (line 17, Algorithm 4), after that frame's updates:
+  :meth:`~latr.core.loop.LATRLoop.end_episode`, with the replay buffer's transitions in
+  insertion order.
 
 Without a teacher nothing is ever stored in the demonstration buffer, no demonstration update is
 made, and the estimator draws only from its own generators: the run is identical to the plain
@@ -39,15 +33,12 @@ the current episode), ``teaching/demo_transitions``, ``estimator/accuracy`` (Dis
 from __future__ import annotations
 
 import io
-import logging
-import math
 import shutil
 import tempfile
-import time
 import warnings
 import zipfile
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -67,199 +58,34 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from latr.core.atomic import write_bytes_atomic
 from latr.core.demo_buffer import DemonstrationBuffer
-from latr.core.estimator import ActionEstimator, EstimatorConfig, EstimatorError, FitResult
-from latr.core.schedule import DemoSchedule
-from latr.core.teacher import Demonstration, Teacher, TeachingError, check_teacher
-from latr.core.trigger import Rule, TeachingTrigger
+from latr.core.estimator import EstimatorError
+from latr.core.loop import (
+    DEMO_LABELS,
+    EpisodeRecord,
+    LATRConfig,
+    LATRLoop,
+    ReplayTransitions,
+    TeachingEvent,
+)
+from latr.core.teacher import Teacher, TeachingError, check_teacher
 from latr.learners import serialization
 from latr.learners.errors import LATRError
 
-logger = logging.getLogger(__name__)
-
-__all__ = ["LATRError"]  # re-exported: raised by every learner module
-
-
-DEMO_LABELS = ("estimator", "hidden")
-"""Values of :attr:`LATRConfig.demo_labels`."""
-
-
-@dataclass(frozen=True)
-class LATRConfig:
-    """Parameters LATR adds to the underlying off-policy algorithm.
-
-    Attributes:
-        window: k of checkTeaching (paper IV-A: 5).
-        improve_threshold: ir (paper IV-A: 0.5, 1.0, 10.0); ``math.inf`` asks at every check,
-            0 never asks.
-        interval: m, check every m-th episode (paper IV-A: 5).
-        rule: ``"paper"`` (R_{k;0}/R_{2k;k} <= ir) or ``"sign_aware"``; see
-            :mod:`latr.core.trigger`.
-        n_demo_ini: N_demo_ini of Algorithm 3 (not in the paper; this project's choice, see
-            ``docs/results/pendulum/sensitivity.md``).
-        decay_ratio: r_d of Algorithm 3 (not in the paper; with the defaults the extra updates
-            last m = 5 episodes after a teaching).
-        demo_capacity: most demonstration transitions kept (oldest overwritten).
-        estimator: the action estimator's hyper-parameters (paper IV-A: 100 ReLU, Adam 1e-3).
-        seed: seed of LATR's own generator (teacher's draws, estimator minibatches, demonstration
-            minibatches), separate from the algorithm's generators; None (default): the
-            algorithm's ``seed``, so that runs with different seeds draw different teachings.
-        strict: checkTeaching requests when the ratio is < ir instead of the paper's <= ir (a
-            tie then counts as improved); see :mod:`latr.core.trigger`.
-        demo_updates_in_warmup: make the N_demo demonstration updates of a frame also during
-            SB3's warm-up (the first ``learning_starts`` frames, when SB3 makes no update from
-            the replay buffer). Algorithm 1 has no warm-up: lines 14-15 run from the first
-            frame; the warm-up exists to fill the replay buffer, which demonstration updates do
-            not sample. True (default): a teaching stored during the warm-up gets its updates;
-            False: they wait for ``learning_starts`` like the replay updates (measured in
-            ``docs/results/pendulum/warmup``).
-        demo_labels: how the demonstrations get their actions: ``"estimator"`` (default,
-            Algorithm 4: the inverse-dynamics estimate) or ``"hidden"``, an ablation for
-            diagnosis that labels them with the teacher's true actions (only for teachers that
-            record them in ``Demonstration.hidden_actions``; a person's are unobservable).
-        max_requests: a teaching budget: at most this many requests in the whole run (None:
-            no limit). Once reached, checkTeaching's wishes are declined (logged).
-        max_teaching_seconds: a budget of the teacher's time: no request is made once the
-            teachings so far took this many seconds of wall time (a person's minutes; None: no
-            limit). A teaching under way is never cut short.
-    """
-
-    window: int = 5
-    improve_threshold: float = 1.0
-    interval: int = 5
-    rule: Rule = "paper"
-    n_demo_ini: float = 10.0
-    decay_ratio: float = 2.0
-    demo_capacity: int = 200_000
-    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
-    seed: int | None = None
-    strict: bool = False
-    demo_updates_in_warmup: bool = True
-    demo_labels: str = "estimator"
-    max_requests: int | None = None
-    max_teaching_seconds: float | None = None
-
-    def __post_init__(self) -> None:
-        self.trigger()  # validates k, ir, m, rule
-        self.schedule()  # validates N_demo_ini, r_d
-        if self.demo_capacity < 1:
-            raise LATRError(f"demo_capacity must be >= 1, got {self.demo_capacity}")
-        if self.max_requests is not None and (
-            isinstance(self.max_requests, bool)
-            or not isinstance(self.max_requests, int)
-            or self.max_requests < 0
-        ):
-            raise LATRError(f"max_requests must be an int >= 0 or None, got {self.max_requests!r}")
-        if self.max_teaching_seconds is not None and not (
-            isinstance(self.max_teaching_seconds, int | float)
-            and not isinstance(self.max_teaching_seconds, bool)
-            and self.max_teaching_seconds >= 0
-        ):
-            raise LATRError(
-                "max_teaching_seconds must be a number >= 0 or None, got "
-                f"{self.max_teaching_seconds!r}"
-            )
-        if self.demo_labels not in DEMO_LABELS:
-            raise LATRError(
-                f"demo_labels must be one of {', '.join(DEMO_LABELS)}, got {self.demo_labels!r}"
-            )
-
-    def trigger(self) -> TeachingTrigger:
-        """The checkTeaching of these parameters."""
-        return TeachingTrigger(
-            self.window, self.improve_threshold, self.interval, self.rule, self.strict
-        )
-
-    def schedule(self) -> DemoSchedule:
-        """The N_demo schedule of these parameters."""
-        return DemoSchedule(self.n_demo_ini, self.decay_ratio)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-able form (``inf`` written as the string ``"inf"``)."""
-        d = asdict(self)
-        d["improve_threshold"] = _encode_float(self.improve_threshold)
-        return d
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> LATRConfig:
-        """Inverse of :meth:`to_dict`."""
-        d = dict(d)
-        d["improve_threshold"] = float(d["improve_threshold"])
-        d["estimator"] = EstimatorConfig(**d["estimator"])
-        return cls(**d)
-
-
-def _encode_float(x: float) -> float | str:
-    return "inf" if math.isinf(x) else x
-
-
-@dataclass(frozen=True)
-class EpisodeRecord:
-    """One row of the per-episode log.
-
-    Attributes:
-        episode: e, 1-based.
-        reward: total reward of the episode.
-        length: frames.
-        success: the env's ``info["is_success"]`` at the episode's end, if it reports one.
-        timesteps: frames so far, this episode included.
-        requested: whether teaching was requested before this episode (Algorithm 1, line 4).
-        taught: whether that request produced a stored teaching (False if it failed).
-        n_demo: N_demo of this episode (Algorithm 3, line 2).
-        demo_transitions: transitions in the demonstration buffer during the episode.
-        estimator_loss: training loss of the estimator at this episode's end.
-        estimator_score: held-out accuracy (Discrete) or R^2 (Box) at this episode's end.
-        demo_accuracy: Discrete actions: agreement of the demonstration labels with the hidden
-            teacher actions, where a source knows them.
-        demo_updates: demonstration updates actually made during the episode (N_demo per replay
-            update; fewer where updates had not started yet, see
-            ``LATRConfig.demo_updates_in_warmup``).
-        demo_mse: Box actions: mean squared error of the demonstration labels against the
-            hidden teacher actions (in the replay buffer's scaled units), where known.
-        demo_clipped: Box actions: fraction of demonstration labels clipped into the action
-            bounds at this episode's end.
-        demo_return: the return of the teaching stored before this episode (None if none).
-    """
-
-    episode: int
-    reward: float
-    length: int
-    success: bool | None
-    timesteps: int
-    requested: bool
-    taught: bool
-    n_demo: int
-    demo_transitions: int
-    estimator_loss: float
-    estimator_score: float
-    demo_accuracy: float | None
-    demo_updates: int = 0
-    demo_mse: float | None = None
-    demo_clipped: float | None = None
-    demo_return: float | None = None
-
-
-@dataclass(frozen=True)
-class TeachingEvent:
-    """One teaching request and its outcome (``"stored"`` or ``"failed"``).
-
-    ``seconds``: wall time the teacher took (the person's time; NaN in logs written before it
-    was recorded).
-    """
-
-    episode: int
-    outcome: str
-    transitions: int
-    demo_return: float
-    source: str
-    seconds: float = math.nan
+__all__ = [  # re-exported from latr.core.loop, where they live
+    "DEMO_LABELS",
+    "EpisodeRecord",
+    "LATRConfig",
+    "LATRError",
+    "TeachingEvent",
+]
 
 
 STATE_FILES = ("latr_state.json", "estimator.pt", "demo_buffer.npz")
 """The files (or archive members) of LATR's state beside the SB3 model."""
 
 
-class LATRState:
-    """Everything LATR keeps beside the algorithm: counters, demonstration buffer, estimator.
+class LATRState(LATRLoop):
+    """LATR's state beside an SB3 algorithm (:class:`latr.core.loop.LATRLoop`), data-only files.
 
     Args:
         config: LATR's parameters.
@@ -278,75 +104,12 @@ class LATRState:
         teacher: Teacher | None,
         seed: int | None = None,
     ) -> None:
-        if not isinstance(observation_space, gym.spaces.Box):
-            raise LATRError(f"LATR needs a Box observation space, got {observation_space}")
-        if teacher is not None:
-            check_teacher(teacher, observation_space, action_space)
-        self.config = config
-        self.trigger = config.trigger()
-        self.schedule = config.schedule()
-        self.teacher = teacher
-        if config.seed is not None:
-            seed = config.seed
-        elif seed is None:
-            seed = int(np.random.SeedSequence().entropy % 2**31)  # type: ignore[operator]
-        self.seed = int(seed)
-        self.rng = np.random.default_rng(self.seed)
         # SB3 stores Box actions scaled to [-1, 1]: estimates are kept inside those bounds.
-        box = isinstance(action_space, gym.spaces.Box)
-        ones = np.ones(getattr(action_space, "shape", None) or (), dtype=np.float32)
-        bounds = (-ones, ones) if box else None
-        self.estimator = ActionEstimator(
-            observation_space, action_space, config.estimator, bounds=bounds, seed=self.seed
-        )
-        self.action_dtype = np.float32 if box else np.int64
-        self.demo_buffer = DemonstrationBuffer(
-            config.demo_capacity,
-            observation_space.shape,
-            self.estimator.action_shape,
-            self.action_dtype,
-        )
-        self.episode = 1  # e of the episode being played
-        self.started = False  # whether lines 4-8 ran for this episode
-        self.e_prev: int | None = None
-        self.n_demo = 0
-        self.demo_updates = 0  # demonstration updates made during this episode
-        self.requested = False
-        self.taught = False
-        self.current_return = 0.0
-        self.current_length = 0
-        self.episode_rewards: list[float] = []
-        self.history: list[EpisodeRecord] = []
-        self.events: list[TeachingEvent] = []
-        self.last_fit = FitResult(math.nan, math.nan, 0)
-        self.pending_end: dict[str, Any] | None = None  # info of an episode not yet closed
-        self.last_episode: int | None = None  # no teaching is asked for episodes past this
-        self.budget_warned = False  # the teaching budget's warning was given
-
-    @property
-    def n_requests(self) -> int:
-        """Teaching requests so far."""
-        return len(self.events)
-
-    @property
-    def teaching_seconds(self) -> float:
-        """Wall time the teachings so far took (events without a time count as 0)."""
-        return float(sum(ev.seconds for ev in self.events if math.isfinite(ev.seconds)))
-
-    def budget_text(self) -> str:
-        """The budget and what of it is spent, for messages."""
-        c = self.config
-        parts = []
-        if c.max_requests is not None:
-            parts.append(f"{self.n_requests} of {c.max_requests} requests")
-        if c.max_teaching_seconds is not None:
-            parts.append(f"{self.teaching_seconds:.1f} of {c.max_teaching_seconds:g} s")
-        return ", ".join(parts) or "no budget"
-
-    @property
-    def n_taught(self) -> int:
-        """Teachings stored so far (requests minus failed teachings)."""
-        return sum(ev.outcome == "stored" for ev in self.events)
+        bounds = None
+        if isinstance(action_space, gym.spaces.Box):
+            ones = np.ones(action_space.shape, dtype=np.float32)
+            bounds = (-ones, ones)
+        super().__init__(config, observation_space, action_space, teacher, seed, bounds=bounds)
 
     # ---- persistence: data-only files ----------------------------------------------------
     _COUNTERS = (
@@ -451,7 +214,7 @@ class _DemoSampler:
         self.device = device
 
     def sample(self, batch_size: int, env: VecNormalize | None = None) -> ReplayBufferSamples:
-        b = self.state.demo_buffer.sample(batch_size, self.state.rng)
+        b = self.state.sample_demo(batch_size)
         obs, next_obs, rewards = b.observations, b.next_observations, b.rewards
         if env is not None:
             obs = np.asarray(env.normalize_obs(obs))
@@ -548,10 +311,10 @@ class LATRMixin(OffPolicyAlgorithm):
             self._train_from_demo(steps, self.batch_size)
 
     def _train_from_demo(self, gradient_steps: int, batch_size: int) -> None:
-        """Algorithm 3: N_demo updates per replay update, sampled from D_demo."""
+        """Algorithm 1, line 15: N_demo updates per replay update, sampled from D_demo."""
         latr = self.latr
-        n = latr.n_demo * gradient_steps
-        if n < 1 or not latr.demo_buffer.labelled or len(latr.demo_buffer) == 0:
+        n = latr.demo_updates_due(gradient_steps)
+        if not n:
             return
         values = self.logger.name_to_value
         own = {k: values[k] for k in ("train/loss", "train/n_updates") if k in values}
@@ -561,7 +324,7 @@ class LATRMixin(OffPolicyAlgorithm):
             super().train(gradient_steps=n, batch_size=batch_size)
         finally:
             self.replay_buffer = replay
-        latr.demo_updates += n
+        latr.count_demo_updates(n)
         if "train/loss" in values:
             self.logger.record("train/demo_loss", values["train/loss"])
         for k, v in own.items():
@@ -580,13 +343,7 @@ class LATRMixin(OffPolicyAlgorithm):
         if self._vec_normalize_env is not None:
             reward = self._vec_normalize_env.get_original_reward()
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
-        latr = self.latr
-        latr.current_return += float(reward[0])
-        latr.current_length += 1
-        if dones[0]:
-            # Lines 17 and 4-8 wait until this frame's updates (lines 14-15) are done, so that
-            # every frame of episode e is trained with N_demo(e).
-            latr.pending_end = dict(infos[0])
+        self.latr.observe(float(reward[0]), bool(dones[0]), infos[0])
 
     def _sample_action(self, *args: Any, **kwargs: Any) -> tuple[np.ndarray, np.ndarray]:
         self._flush_episode_end()  # when no update ran since the episode ended
@@ -616,7 +373,7 @@ class LATRMixin(OffPolicyAlgorithm):
             )
             latr.current_return, latr.current_length = 0.0, 0
         if not latr.started:
-            self._start_episode()
+            latr.start_episode(self)
         try:
             return super().learn(
                 total_timesteps,
@@ -630,152 +387,42 @@ class LATRMixin(OffPolicyAlgorithm):
             self._flush_episode_end()
 
     def _flush_episode_end(self) -> None:
-        info = self.latr.pending_end
-        if info is not None:
-            self.latr.pending_end = None
-            self._end_episode(info)
+        """Line 17 (and lines 4-8 of the next episode) once an ended episode's updates ran."""
+        self.latr.flush(self, self.num_timesteps)
 
-    def _end_episode(self, info: dict[str, Any]) -> None:
-        latr = self.latr
-        latr.episode_rewards.append(latr.current_return)
-        # Algorithm 1, line 17 = Algorithm 4: fit f on D_exp, relabel D_demo.
-        latr.last_fit = self._fit_estimator()
-        buffer = latr.demo_buffer
-        self._label_demonstrations()
-        success = info.get("is_success")
-        box = not latr.estimator.discrete
-        record = EpisodeRecord(
-            episode=latr.episode,
-            reward=latr.current_return,
-            length=latr.current_length,
-            success=None if success is None else bool(success),
-            timesteps=self.num_timesteps,
-            requested=latr.requested,
-            taught=latr.taught,
-            n_demo=latr.n_demo,
-            demo_transitions=len(buffer),
-            estimator_loss=latr.last_fit.loss,
-            estimator_score=latr.last_fit.score,
-            demo_accuracy=buffer.label_accuracy(),
-            demo_updates=latr.demo_updates,
-            demo_mse=buffer.label_mse(),
-            demo_clipped=buffer.clipped_fraction if box and len(buffer) else None,
-            demo_return=latr.events[-1].demo_return if latr.taught else None,
-        )
-        latr.history.append(record)
-        latr.current_return, latr.current_length = 0.0, 0
-        latr.episode += 1
-        latr.started = False
-        if latr.last_episode is None or latr.episode <= latr.last_episode:
-            self._start_episode()
-        self._log_episode(record)
+    # ---- what LATR needs from the algorithm (latr.core.loop.Learner) ---------------------
+    def replay_transitions(self) -> ReplayTransitions:
+        """The replay buffer's transitions in insertion order (Algorithm 4, line 2).
 
-    def _label_demonstrations(self) -> None:
-        """Algorithm 4, lines 3-4 (or the ``demo_labels="hidden"`` ablation)."""
-        latr = self.latr
-        if latr.config.demo_labels == "hidden":
-            latr.demo_buffer.label_with_hidden()
-        else:
-            latr.demo_buffer.relabel(latr.estimator)
-
-    def _fit_estimator(self) -> FitResult:
+        Rows in insertion order, so that the estimator's held-out rows stay the same as the
+        buffer grows; views while the ring has not wrapped, a reordered copy after.
+        """
         rb = self.replay_buffer
         assert rb is not None
-        # Rows in insertion order, so that the held-out rows stay the same as the buffer grows;
-        # views while the ring has not wrapped, a reordered copy after.
         rows: slice | np.ndarray = slice(0, rb.pos)
         if rb.full:
             rows = (rb.pos + np.arange(rb.buffer_size)) % rb.buffer_size
-        return self.latr.estimator.fit(
-            rb.observations[rows, 0],
-            rb.next_observations[rows, 0],
-            rb.actions[rows, 0],
-            self.latr.rng,
+        return ReplayTransitions(
+            rb.observations[rows, 0], rb.next_observations[rows, 0], rb.actions[rows, 0]
         )
 
-    # ---- Algorithm 1, lines 4-8 ----------------------------------------------------------
-    def _start_episode(self) -> None:
-        latr = self.latr
-        e = latr.episode
-        latr.started = True
-        latr.demo_updates = 0
-        latr.requested = latr.taught = False
-        wants = latr.teacher is not None and latr.trigger.should_request(latr.episode_rewards, e)
-        if wants and not self._within_budget():
-            wants = False
-            self.logger.record("teaching/budget_declined", 1)
-            if not latr.budget_warned:
-                latr.budget_warned = True
-                logger.warning(
-                    "episode %d: the teaching budget is spent (%s); no more requests",
-                    e,
-                    latr.budget_text(),
-                )
-        if wants:
-            assert latr.teacher is not None
-            latr.requested = True
-            t0 = time.perf_counter()
-            demo = latr.teacher.demonstrate(latr.rng)
-            seconds = time.perf_counter() - t0
-            if demo is None:  # "teaching failed": nothing is stored (paper IV-B-2)
-                latr.events.append(TeachingEvent(e, "failed", 0, math.nan, "", seconds))
-            else:
-                demo.check_space(self.observation_space)
-                if latr.config.demo_labels == "hidden" and demo.hidden_actions is None:
-                    raise LATRError(
-                        "demo_labels='hidden' labels demonstrations with the teacher's true "
-                        f"actions, but this teacher ({demo.source or 'unnamed'}) records none; "
-                        "use demo_labels='estimator'"
-                    )
-                latr.demo_buffer.add(self._in_buffer_units(demo))
-                self._label_demonstrations()
-                latr.e_prev = e
-                latr.taught = True
-                latr.events.append(
-                    TeachingEvent(e, "stored", len(demo), demo.episode_return, demo.source, seconds)
-                )
-        # Algorithm 3, line 2: N_demo for the frames of episode e
-        latr.n_demo = latr.schedule.n_demo(e, latr.e_prev)
-
-    def _within_budget(self) -> bool:
-        """Whether the teaching budget (``max_requests``, ``max_teaching_seconds``) allows one."""
-        latr, c = self.latr, self.latr.config
-        if c.max_requests is not None and latr.n_requests >= c.max_requests:
-            return False
-        return c.max_teaching_seconds is None or latr.teaching_seconds < c.max_teaching_seconds
-
-    def _in_buffer_units(self, demo: Demonstration) -> Demonstration:
-        """Box actions: the teacher's hidden actions as SB3 stores actions.
+    def buffer_actions(self, actions: np.ndarray) -> np.ndarray:
+        """Box actions: a teacher's hidden actions as SB3 stores actions.
 
         Clipped into the action space (what an env that bounds its actions executes), then
-        scaled to [-1, 1], so that ``demo_mse`` compares like with like.
+        scaled to [-1, 1], so that ``demo_mse`` compares like with like; Discrete actions are
+        returned as they are.
         """
         space = self.action_space
-        if demo.hidden_actions is None or not isinstance(space, gym.spaces.Box):
-            return demo
-        actions = np.asarray(demo.hidden_actions, np.float32).reshape(-1, *space.shape)
+        if not isinstance(space, gym.spaces.Box):
+            return actions
+        actions = np.asarray(actions, np.float32).reshape(-1, *space.shape)
         actions = np.clip(actions, space.low, space.high)
-        return replace(demo, hidden_actions=self.policy.scale_action(actions))
+        return self.policy.scale_action(actions)
 
-    def _log_episode(self, rec: EpisodeRecord) -> None:
-        latr = self.latr
-        log = self.logger.record
-        log("rollout/episode_reward", rec.reward)
-        log("teaching/requests", latr.n_requests)
-        log("teaching/taught", latr.n_taught)
-        log("teaching/failed", latr.n_requests - latr.n_taught)
-        log("teaching/n_demo", rec.n_demo)
-        log("teaching/demo_updates", rec.demo_updates)
-        log("teaching/demo_transitions", len(latr.demo_buffer))
-        key = "estimator/accuracy" if latr.estimator.discrete else "estimator/r2"
-        log(key, rec.estimator_score)
-        log("estimator/loss", rec.estimator_loss)
-        if rec.demo_accuracy is not None:
-            log("estimator/demo_accuracy", rec.demo_accuracy)
-        if rec.demo_mse is not None:
-            log("estimator/demo_mse", rec.demo_mse)
-        if rec.demo_clipped is not None:
-            log("estimator/demo_clipped", rec.demo_clipped)
+    def log_value(self, key: str, value: float) -> None:
+        """Record a value in SB3's logger (TensorBoard included)."""
+        self.logger.record(key, value)
 
     # ---- SB3's own save / load, data only ------------------------------------------------
     def save(

@@ -7,6 +7,8 @@
 | ``kinesthetic.KinestheticTeacher`` | the hacksaw, a simulated person pushing on the     |
 |                        | forearms (paper IV-B-2); import it from                         |
 |                        | :mod:`latr.teachers.kinesthetic` (it loads MuJoCo)              |
+| ``web.WebTeacher``     | a person in the browser console (keys; a tool's forearm push);  |
+|                        | import it from :mod:`latr.teachers.web` (it serves a web page)  |
 """
 
 from latr.teachers.policy import PolicyTeacher, as_action_fn

@@ -5,6 +5,14 @@ the request; the person presses Enter to start (or types ``s`` to skip: a failed
 then drives the environment with keys at a human pace, one frame per ``frame_seconds``: for an
 action space of two actions ``a``/``d`` or the left/right arrows, for up to ten actions the
 digits ``0``-``9``; a frame without a key repeats the last action; ``q`` ends the teaching early.
+
+On the humanoid's tools (an environment with ``run_teaching``: the hacksaw, the kanna) the keys
+do not choose actions: the person pushes on the robot's forearms while the controller runs on
+``F_def`` (the kinesthetic path of paper IV-B-2: the wrist sensors measure the resultant). The
+up/down arrows change the push on the right forearm, ``w``/``s`` on the left, by
+``push_step`` a press (down positive, within ``push_limits``); ``q`` lets go and the stroke
+plays out. The learner's hidden actions are the realised press changes
+(:func:`latr.teachers.kinesthetic.hidden_actions`).
 At the end the person answers whether the teaching succeeded (paper IV-B-2: "an interface to
 input whether the teaching was successful"); a rejected teaching is not stored.
 
@@ -30,8 +38,10 @@ import numpy as np
 from latr.core.teacher import Demonstration, TeachingError
 from latr.teachers.speech import Speaker
 
-ARROWS = {"\x1b[D": "a", "\x1b[C": "d"}
-"""Escape sequences of the left and right arrows, as the keys they stand for."""
+ARROWS = {"\x1b[D": "a", "\x1b[C": "d", "\x1b[A": "up", "\x1b[B": "down"}
+"""Escape sequences of the arrows, as the keys they stand for."""
+NUDGES = {"up": (0, 1.0), "down": (0, -1.0), "w": (1, 1.0), "s": (1, -1.0)}
+"""Tool teaching: key -> (hand: 0 right, 1 left; sign of the push change)."""
 MAX_ACTIONS = 10
 """The most actions the digits can drive."""
 
@@ -46,8 +56,18 @@ class ConsoleConfig:
     """Longest teaching [frames] (the environment's own limit ends it earlier)."""
     request: str = "Help!"
     """What the robot asks."""
+    push_step: float = 5.0
+    """Tool teaching: change of a forearm's push per key press [N]."""
+    push_limits: tuple[float, float] = (-60.0, 140.0)
+    """Tool teaching: range of each forearm's push [N] (down positive; negative lifts)."""
 
     def __post_init__(self) -> None:
+        lo, hi = self.push_limits
+        if not (self.push_step > 0 and lo <= 0 <= hi):
+            raise TeachingError(
+                "ConsoleConfig.push_step must be > 0 and push_limits (low, high) hold 0, got "
+                f"{self.push_step!r}, {self.push_limits!r}"
+            )
         if not 0 < self.frame_seconds <= 5:
             raise TeachingError(
                 f"ConsoleConfig.frame_seconds must lie in (0, 5] s, got {self.frame_seconds!r}"
@@ -109,14 +129,19 @@ class ConsoleTeacher:
         self.config = config if config is not None else ConsoleConfig()
         self.env = gym.make(env_id)
         space = self.env.action_space
-        if not isinstance(space, gym.spaces.Discrete) or int(space.n) > MAX_ACTIONS:
+        self.tool = hasattr(self.env.unwrapped, "run_teaching")  # teach by pushing the arms
+        if not self.tool and (
+            not isinstance(space, gym.spaces.Discrete) or int(space.n) > MAX_ACTIONS
+        ):
             raise TeachingError(
                 f"the console teacher drives discrete actions with at most {MAX_ACTIONS} "
                 f"choices by keys; {env_id} has {space}"
             )
         self.observation_space: gym.Space[Any] = self.env.observation_space
         self.action_space: gym.Space[Any] = space
-        self.keys = key_actions(int(space.n))
+        self.keys = (
+            dict.fromkeys(NUDGES, 0) if self.tool else key_actions(int(space.n))  # type: ignore[attr-defined]
+        )
         self.speaker = speaker
         self.stdin = stdin if stdin is not None else sys.stdin
         self.stdout = stdout if stdout is not None else sys.stdout
@@ -156,10 +181,8 @@ class ConsoleTeacher:
         """The keys typed before the wall time ``until``."""
         fd = self.stdin.fileno()
         chunks = []
-        while True:
-            left = until - time.monotonic()
-            if left <= 0:
-                break
+        while True:  # what is typed already is read even when the frame is late
+            left = max(until - time.monotonic(), 0.0)
             ready, _, _ = select.select([fd], [], [], left)
             if not ready:
                 break
@@ -177,17 +200,26 @@ class ConsoleTeacher:
             self.speaker.say()
         else:
             self._say(f"robot: {c.request}")
-        keys = ", ".join(sorted(self.keys))
-        self._say(
-            f"Teach with the keys {keys} (one frame every {c.frame_seconds:g} s; no key: the "
-            "last action again; q: stop). Press Enter to start, or type s and Enter to skip."
-        )
+        if self.tool:
+            self._say(
+                f"Push on the robot's forearms: up/down arrows the right one, w/s the left one, "
+                f"{c.push_step:g} N a press (one frame every {c.frame_seconds:g} s; q: let go). "
+                "Press Enter to start, or type s and Enter to skip."
+            )
+        else:
+            keys = ", ".join(sorted(self.keys))
+            self._say(
+                f"Teach with the keys {keys} (one frame every {c.frame_seconds:g} s; no key: the "
+                "last action again; q: stop). Press Enter to start, or type s and Enter to skip."
+            )
         started = time.monotonic()
         if self._line().startswith("s"):
             self._say("skipped: nothing is stored")
             self.log.append({"outcome": "skipped", "frames": 0, "seconds": 0.0})
             return None
         seed = int(rng.integers(2**31 - 1))
+        if self.tool:
+            return self._teach_tool(seed, started)
         obs, _ = self.env.reset(seed=seed)
         states, rewards, terms, truncs, actions = [obs], [], [], [], []
         action = 0
@@ -213,17 +245,8 @@ class ConsoleTeacher:
                     break
         ret = sum(rewards)
         self._say(f"the teaching took {len(rewards)} frames, reward {ret:g}.")
-        answer = ""
-        while answer not in ("y", "n"):
-            self._say("Was the teaching successful? [y/n]")
-            answer = self._line()[:1]
-        seconds = time.monotonic() - started
-        outcome = "stored" if answer == "y" else "rejected"
-        self.log.append({"outcome": outcome, "frames": len(rewards), "seconds": seconds})
-        if answer != "y":
-            self._say("rejected: nothing is stored")
+        if not self._accepted(started, len(rewards)):
             return None
-        self._say("stored")
         return Demonstration(
             obs=np.asarray(states[:-1]),
             next_obs=np.asarray(states[1:]),
@@ -234,6 +257,64 @@ class ConsoleTeacher:
             source="console",
             info={"seed": float(seed)},
         )
+
+    def _accepted(self, started: float, frames: int) -> bool:
+        """Ask whether the teaching succeeded, and log it (a rejected one stores nothing)."""
+        answer = ""
+        while answer not in ("y", "n"):
+            self._say("Was the teaching successful? [y/n]")
+            answer = self._line()[:1]
+        outcome = "stored" if answer == "y" else "rejected"
+        seconds = time.monotonic() - started
+        self.log.append({"outcome": outcome, "frames": frames, "seconds": seconds})
+        self._say("stored" if answer == "y" else "rejected: nothing is stored")
+        return answer == "y"
+
+    def _teach_tool(self, seed: int, started: float) -> Demonstration | None:
+        """A teaching by pushing on the forearms (module docstring)."""
+        from latr.teachers.kinesthetic import PRESS_FEATURES, state_only_demonstration
+
+        c, env = self.config, self.env.unwrapped
+        push = np.zeros(2)  # down on the (right, left) forearm [N]
+        let_go = False
+        deadline = time.monotonic()
+
+        def person(k: int, state: np.ndarray) -> np.ndarray:
+            nonlocal deadline, let_go
+            now = time.monotonic()  # the pace starts with the stroke, and a slow frame waits
+            deadline = max(deadline + c.frame_seconds, now) if k else now + c.frame_seconds
+            for key in self._read_keys(deadline):
+                if key == "q":
+                    let_go = True
+                elif key in NUDGES and not let_go:
+                    hand, sign = NUDGES[key]
+                    push[hand] = np.clip(push[hand] + sign * c.push_step, *c.push_limits)
+            if let_go:
+                push[:] = 0.0
+            if k % 10 == 0:
+                p = np.asarray(state, dtype=float)[list(PRESS_FEATURES)]
+                self._say(
+                    f"frame {k + 1}: push right {push[0]:g} N, left {push[1]:g} N; wrist press "
+                    f"right {p[0]:.1f} N, left {p[1]:.1f} N"
+                )
+            out = np.zeros((2, 3))
+            out[:, 2] = -push
+            return out
+
+        with self._keys_mode():
+            run = env.run_teaching(person, seed=seed)  # type: ignore[attr-defined]
+        stroke = run.infos[-1].get("stroke", {}) if run.infos else {}
+        words = [f"reward {float(np.sum(run.rewards)):g}"]
+        if "depth_gain" in stroke:
+            words.append(f"cut {1e3 * float(stroke['depth_gain']):.2f} mm")
+        if stroke.get("fell"):
+            words.append("the robot fell")
+        self._say(f"the teaching took {len(run.rewards)} frames: {', '.join(words)}.")
+        if not self._accepted(started, len(run.rewards)):
+            return None
+        press = run.states[:, list(PRESS_FEATURES)].astype(float)
+        config = env.config  # type: ignore[attr-defined]
+        return state_only_demonstration(run, press, config, "console", {"seed": float(seed)})
 
     def describe(self) -> dict[str, Any]:
         """The pacing and the log of the teachings."""

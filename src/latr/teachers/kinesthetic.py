@@ -89,7 +89,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, TypeVar
 
 import numpy as np
 
@@ -97,8 +97,13 @@ from latr.core.teacher import Demonstration, TeachingError
 from latr.envs.tools import hacksaw_data as hd
 from latr.envs.tools.hacksaw import HacksawConfig, HacksawEnv
 
+if TYPE_CHECKING:
+    from latr.teachers.kinesthetic_kanna import KannaPerson
+
 SEED_HIGH = 2**31 - 1
 """Exclusive upper bound of the episode seeds a teaching draws."""
+
+E = TypeVar("E")
 
 PRESS_FEATURES = (16, 18)
 """State indices of the newest frame's right and left press reaction (5 features x 4 frames)."""
@@ -271,17 +276,31 @@ def _smooth(rng: np.random.Generator, n: int, hz: float, dt: float) -> np.ndarra
 
 
 class _Push:
-    """One teaching's person: ``f(frame, state) -> [2, 3]`` forearm forces (module docstring)."""
+    """One teaching's person: ``f(frame, state) -> [2, 3]`` forearm forces (module docstring).
+
+    ``intent`` is the press the person means per frame and hand ``[T, 2]`` [N] (drawn by the
+    caller, first of the teaching's draws); ``person`` gives the rest of the person
+    (:class:`PersonModel` or :class:`KannaPerson`: ``rest_press`` and ``transmission`` a number
+    or one per hand); ``lift`` the largest upward pull on a forearm [N] (0: push only).
+    """
 
     def __init__(
-        self, person: PersonModel, rng: np.random.Generator, n_frames: int, dt: float
+        self,
+        person: PersonModel | KannaPerson,
+        intent: np.ndarray,
+        rng: np.random.Generator,
+        n_frames: int,
+        dt: float,
+        lift: float = 0.0,
     ) -> None:
         p = person
         self.person, self.dt = p, dt
+        self.rest = np.asarray(p.rest_press, dtype=float)
+        self.lower = -lift if lift > 0 else 0.0
         # the draws, always all of them and in this order (reproducible teachings)
-        self.intent = hd.press_profile(hd.KINDS[p.intent], rng, n_frames, dt)  # [T, 2]
+        self.intent = intent  # [T, 2]
         self.delay_s = float(rng.uniform(*p.reaction_delay))
-        self.gain = p.transmission * rng.uniform(
+        self.gain = np.asarray(p.transmission, dtype=float) * rng.uniform(
             1 - p.transmission_error, 1 + p.transmission_error, size=2
         )
         self.drift = p.drift_std * _smooth(rng, n_frames, p.drift_hz, dt)
@@ -308,14 +327,14 @@ class _Push:
             if k >= 2 * d:  # the push itself can be felt: correct the delayed press error
                 error = self.intent[k - d] - self.felt[k - d]
                 self.correction += p.correction_gain * error / self.gain
-            command = (self.intent[k] - p.rest_press) / self.gain + self.correction
+            command = (self.intent[k] - self.rest) / self.gain + self.correction
             command += self.drift[k]
             command += (p.noise_std + p.noise_fraction * np.abs(command)) * self.white[k]
-            command = np.clip(command, 0.0, p.max_force)
+            command = np.clip(command, self.lower, p.max_force)
         self.force += self.alpha * (command - self.force)
         self.pushes[k] = self.force
         out = np.zeros((2, 3))
-        out[:, 2] = -self.force  # down on the (right, left) forearm, world z
+        out[:, 2] = -self.force  # down (up where negative) on the (right, left) forearm, world z
         return out
 
 
@@ -344,15 +363,11 @@ class KinestheticTeacher:
         env: HacksawEnv | None = None,
         source: str = "kinesthetic",
     ) -> None:
-        if env is None:
-            env = HacksawEnv(config)
-        elif config is not None and env.config != config:
-            raise TeachingError("give either config or an env of that config, not another one")
-        self.env = env
-        self.config = env.config
+        self.env: HacksawEnv = teaching_env(HacksawEnv, config, env)
+        self.config = self.env.config
         self.person = person if person is not None else PersonModel()
-        self.observation_space = env.observation_space
-        self.action_space = env.action_space
+        self.observation_space = self.env.observation_space
+        self.action_space = self.env.action_space
         self.source = source
         self.records: list[TeachingRecord] = []
 
@@ -369,7 +384,8 @@ class KinestheticTeacher:
         """
         c, p = self.config, self.person
         seed = int(rng.integers(SEED_HIGH))
-        push = _Push(p, rng, c.n_frames, c.frame_dt)
+        intent = hd.press_profile(hd.KINDS[p.intent], rng, c.n_frames, c.frame_dt)
+        push = _Push(p, intent, rng, c.n_frames, c.frame_dt)
         run = self.env.run_teaching(push, seed=seed)
         stroke = run.infos[-1]["stroke"]
         n = len(run.rewards)
@@ -402,16 +418,12 @@ class KinestheticTeacher:
         self.records.append(record)
         if outcome != "stored":
             return None  # the person enters "failed": nothing is saved (paper IV-B-2)
-        actions = hidden_actions(press, c.action_steps, c.target_limits)
-        return Demonstration(
-            obs=run.states[:-1].copy(),
-            next_obs=run.states[1:].copy(),
-            rewards=run.rewards.astype(np.float32),
-            terminated=run.terminated.copy(),
-            truncated=run.truncated.copy(),
-            hidden_actions=actions,
-            source=self.source,
-            info={
+        return state_only_demonstration(
+            run,
+            press,
+            c,
+            self.source,
+            {
                 "seed": float(seed),
                 "delay_s": record.delay,
                 "intent_press": float(np.mean(record.intent_press)),
@@ -442,6 +454,39 @@ class KinestheticTeacher:
             "stored_mean_good_frames": mean([r.good_frames for r in stored]),
             "stored_mean_depth_mm": mean([1e3 * r.depth_gain for r in stored]),
         }
+
+
+def teaching_env(kind: type[E], config: Any, env: E | None) -> E:
+    """The teacher's own environment: ``env``, or a new ``kind(config)``.
+
+    Raises:
+        TeachingError: ``env`` of another config than ``config``.
+    """
+    if env is None:
+        return kind(config)  # type: ignore[call-arg]
+    if config is not None and env.config != config:  # type: ignore[attr-defined]
+        raise TeachingError("give either config or an env of that config, not another one")
+    return env
+
+
+def state_only_demonstration(
+    run: Any, press: np.ndarray, config: Any, source: str, info: dict[str, float]
+) -> Demonstration:
+    """A teaching run as the learner stores it.
+
+    The states, rewards and episode ends; the realised-press actions (:func:`hidden_actions`)
+    go to ``hidden_actions`` only.
+    """
+    return Demonstration(
+        obs=run.states[:-1].copy(),
+        next_obs=run.states[1:].copy(),
+        rewards=run.rewards.astype(np.float32),
+        terminated=run.terminated.copy(),
+        truncated=run.truncated.copy(),
+        hidden_actions=hidden_actions(press, config.action_steps, config.target_limits),
+        source=source,
+        info=info,
+    )
 
 
 def _pair(x: np.ndarray) -> tuple[float, float]:

@@ -251,6 +251,25 @@ class ToolEnv(gym.Env[np.ndarray, np.int64], Generic[C]):
         self._cost_frames = 0
         self._tick_cost = 0.0
 
+    def replan(self, plan: MotionPlan) -> None:
+        """Play ``plan`` from the next reset on (a new offline motion, e.g. for a deeper cut).
+
+        The work piece (kerf, planed surface) stays as it is; the controllers are rebuilt on the
+        new plan.
+
+        Raises:
+            error: called during an episode.
+        """
+        if not self._over:
+            raise self.error("replan between episodes (after the episode's end), not during one")
+        self.plan = plan
+        self.sim.plan = plan
+        self._learn_controller = RealTimeController(
+            self.sim.model, plan, self.sim.config.controller
+        )
+        self.sim.controller = self._learn_controller
+        self._teach_ctrl = None
+
     def _teacher_body_ids(self, names: tuple[str, str]) -> np.ndarray:
         model = self.sim.model
         ids = []

@@ -132,16 +132,28 @@ class HacksawMotion:
 
 
 @lru_cache(maxsize=8)
-def stroke_plan(stroke: HacksawMotion, scene: str = "workbench") -> MotionPlan:
-    """The motion of one reciprocation, generated once per ``(stroke, scene)`` in the process.
+def stroke_plan(
+    stroke: HacksawMotion,
+    scene: str = "workbench",
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> MotionPlan:
+    """The motion of one reciprocation, generated once per ``(stroke, scene, offset)``.
 
     Generation (full-body IK and torque distribution of 41 samples) takes 1-2 s; every
     environment with the same motion shares the result. The plan's arrays are read-only.
+
+    Args:
+        stroke: the stroke.
+        scene: a scene with a hacksaw (``workbench``).
+        offset: the tool poses moved by this much in world x, y, z [m]: a bar placed elsewhere,
+            or (negative z) the motion of a kerf that deep (the admittance follows a few
+            millimetres; a deep cut needs the offline motion again).
 
     Raises:
         latr.robot.motion.MotionError: the stroke is beyond the robot.
     """
     model, start = base.stand_tool_pose(scene)
+    start[:3] += offset
     poses, f_def = motion.sawing_stroke(
         start,
         n_samples=stroke.n_samples,

@@ -34,7 +34,16 @@ Choices the paper leaves open (all in :class:`KannaConfig`):
 Teaching (paper IV-C-1, Fig. 10: "the teaching of the planer operation was performed by the
 human holding the upper arm of the robot and correcting the force to apply while the robot was
 operating the planer"): :meth:`KannaEnv.run_teaching` plays an episode with the controller on
-``F_def`` while a teacher pushes on each upper arm (``teacher_bodies``).
+``F_def`` while a teacher pushes on each arm (``teacher_bodies``). **Choice: the forearms, not the
+upper arms.** On this robot a push on the upper arm goes into the stiff shoulder servos and the
+torso, not the wrists (measured, seed 0, push ramped in over 10 frames, mean wrist press from
+frame 11, at rest 8.6 / 4.6 N right / left): 40 N down on each upper arm changes the press by
+less than 0.2 N, 10 N forward raises the left press to 7.0 N, and 20 N forward topples the
+robot, whose balance is feed-forward only. The teacher therefore pushes on the forearms, which
+are still between the body and the wrist sensors (the principle of paper IV-B-2, "the link
+closer to the body than the link with the robot's 6-axis sensor"): 80 N down on the left forearm
+raises its press to 16.9 N and the stroke succeeds; 40 N up on the right lowers its press to
+3.7 N (``scripts/kanna_press_map.py``). ``teacher_bodies`` keeps the upper arms available.
 """
 
 from __future__ import annotations
@@ -97,15 +106,19 @@ class KannaMotion:
 
 @lru_cache(maxsize=8)
 def stroke_plan(
-    stroke: KannaMotion, scene: str = "planer", board_top: float | None = None
+    stroke: KannaMotion,
+    scene: str = "planer",
+    board_top: float | None = None,
+    shift: tuple[float, float] = (0.0, 0.0),
 ) -> MotionPlan:
-    """The motion of one pull, generated once per ``(stroke, scene, board_top)`` in the process.
+    """The motion of one pull, generated once per ``(stroke, scene, board_top, shift)``.
 
     Args:
         stroke: the stroke.
         scene: a scene with a kanna (``planer``).
         board_top: world height of the board's edge [m] (the sole's height); None: the
             default :class:`PlanerConfig`'s.
+        shift: the stroke moved by this much in world x and y [m] (a board placed elsewhere).
 
     Raises:
         latr.robot.motion.MotionError: the stroke is beyond the robot.
@@ -116,6 +129,7 @@ def stroke_plan(
     yaw = math.atan2(rot[3], rot[0])
     start[3:] = (math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw))  # the sole level
     start[2] = PlanerConfig().board_top if board_top is None else board_top
+    start[:2] += shift
     n = stroke.n_samples
     poses, f_def = motion.planing_stroke(
         start,
@@ -235,8 +249,10 @@ class KannaConfig(base.FrameConfig):
     """Reward at the last frame of a stroke handled correctly (paper IV-C-1: 1)."""
     reward_failure: float = -1.0
     """Reward at the last frame of a failed stroke, a fall included (paper IV-C-1: -1)."""
-    teacher_bodies: tuple[str, str] = ("rarm_link2", "larm_link2")
-    """Bodies a teacher pushes on (right, left): the upper arms (paper IV-C-1, Fig. 10)."""
+    teacher_bodies: tuple[str, str] = ("rarm_link3", "larm_link3")
+    """Bodies a teacher pushes on (right, left): the forearms (paper IV-C-1 and Fig. 10 name the
+    upper arm; a push there barely reaches the wrists of this robot, see the module docstring);
+    ``("rarm_link2", "larm_link2")`` for the upper arms."""
     teach_controller: ControllerConfig | None = field(default_factory=base.teaching_controller)
     """Controller while teaching; None: the learning one. Default: as the hacksaw's, a stiff
     press impedance (3 kN/m), so that the teacher's push reaches the board."""
@@ -381,12 +397,13 @@ class KannaEnv(base.ToolEnv[KannaConfig]):
 
     # ---------------------------------------------------------------- teaching
     def run_teaching(self, teacher_force: TeacherForce, seed: int | None = None) -> TeachingRun:
-        """Play one stroke on ``F_def`` while a teacher pushes on the upper arms (paper IV-C-1).
+        """Play one stroke on ``F_def`` while a teacher pushes on the arms (paper IV-C-1).
 
         The controller tracks the plan's ``F_def`` (:meth:`ToolSim.use_default_forces`, paper
         II-C) with the gains of ``teach_controller``; the teacher's force acts on
-        ``teacher_bodies`` (the upper arms, Fig. 10: "the human holding the upper arm of the
-        robot and correcting the force") through ``xfrc_applied`` at their centres of mass,
+        ``teacher_bodies`` (the forearms by default, see the module docstring; Fig. 10: "the
+        human holding the upper arm of the robot and correcting the force") through
+        ``xfrc_applied`` at their centres of mass,
         every tick. The wrist sensors measure the resultant on the tool, which the states
         show. The episode is a normal one (reward at its end, ``info``); afterwards the
         environment needs a reset.

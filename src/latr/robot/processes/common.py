@@ -73,6 +73,31 @@ def check_box(
         )
 
 
+def fit_box(
+    model: mujoco.MjModel,
+    geom: int,
+    center: tuple[float, float, float],
+    half_size: tuple[float, float, float],
+) -> None:
+    """Move and resize the work piece's box geom in place to ``center`` / ``half_size`` [m].
+
+    For a work piece presented differently from the scene's (e.g. a bar turned on the bench so
+    that the cut runs across it at an angle, or placed elsewhere); the collision bounds follow.
+    The geom's body must be axis-aligned (the scenes' work pieces are).
+    """
+    size = np.asarray(half_size, dtype=float)
+    scratch = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, scratch)
+    body = int(model.geom_bodyid[geom])
+    model.geom_sameframe[geom] = 0  # else MuJoCo places the geom at its body, not geom_pos
+    model.geom_pos[geom] = np.asarray(center, dtype=float) - scratch.xpos[body]
+    model.geom_size[geom] = size
+    model.geom_rbound[geom] = float(np.linalg.norm(size))
+    if hasattr(model, "geom_aabb"):  # MuJoCo >= 3.1: local bounding box (centre, half sizes)
+        model.geom_aabb[geom, :3] = 0.0
+        model.geom_aabb[geom, 3:] = size
+
+
 def own_contact(model: mujoco.MjModel, work: int, tool: int) -> None:
     """Make the work piece's contact with the tool frictionless: friction is the process's.
 

@@ -192,6 +192,9 @@ class PlanerConfig:
     board_half_size: tuple[float, float, float] = (0.16, 0.006, 0.0225)
     """Half sizes of the board (x along the stroke, y its thickness, z up) [m]: a 12 mm board
     320 mm long."""
+    fit_scene: bool = False
+    """Move and resize the scene's board geom to ``board_center`` / ``board_half_size`` instead of
+    only checking that they match (a board placed elsewhere, ``latr bookshelf``)."""
     profile_bins: int = 64
     """Bins ``K`` of the surface profile along the board [-] (5 mm each)."""
     # ---------------------------------------------------------------- scene
@@ -551,6 +554,8 @@ class PlanerProcess(common.ToolProcess):
         for sensor in ("rwrist_force", "lwrist_force"):
             common.lookup(model, obj.mjOBJ_SENSOR, sensor, PlanerError)
         fields = ("PlanerConfig", "board_center", "board_half_size")
+        if c.fit_scene:
+            common.fit_box(model, board, c.board_center, c.board_half_size)
         common.check_box(model, board, c.board_center, c.board_half_size, PlanerError, fields)
         # grips in the tool frame (mouth = origin): site positions relative to the mouth site
         rot_site = model.site_quat[site]

@@ -89,6 +89,11 @@ _INCH = 25.4e-3
 """One inch [m]."""
 
 
+MARGIN_DEPTH = 0.010
+"""Kerf depth [m] up to which the blade-wood contact follows the kerf by the wood geom's margin;
+beyond it the wood geom is lowered (see :meth:`SawProcess.bind`)."""
+
+
 class SawError(ValueError):
     """A bad saw configuration or a scene that lacks what the saw model needs."""
 
@@ -197,6 +202,11 @@ class SawConfig:
     square bar on the 0.75 m high bench)."""
     block_half_size: tuple[float, float, float] = (0.0225, 0.15, 0.0225)
     """Half sizes of the block (x along the stroke, y along the bar, z up) [m]."""
+    fit_scene: bool = False
+    """Move and resize the scene's wood geom to ``block_center`` / ``block_half_size`` instead of
+    only checking that they match: a bar presented otherwise than the scene's, e.g. turned by
+    45 deg on the bench for a mitre, whose cut is ``45 mm / sin 45 deg`` = 63.6 mm long along
+    the stroke (``latr bookshelf``)."""
     profile_bins: int = 16
     """Bins ``K`` of the kerf depth profile along the cut [-] (2.8 mm each for 45 mm)."""
     # ---------------------------------------------------------------- regimes
@@ -625,6 +635,7 @@ class SawProcess(common.ToolProcess):
         self.friction = FrictionState()
         self._ids: tuple[int, int, int, int] | None = None
         self._wood_margin = 0.0
+        self._wood_pos = np.zeros(3)
         self._log: dict[str, list] = {}
         self._regimes: list[int] = []
         self.reset(keep_kerf=False)
@@ -686,7 +697,8 @@ class SawProcess(common.ToolProcess):
         """Look up the tool, blade and wood in ``model`` and set the blade-wood contact up.
 
         The wood geom's contact is made frictionless (priority 1 over the blade, condim 1):
-        friction is this model's; its margin follows the kerf depth.
+        friction is this model's; its margin follows the kerf depth (beyond ``MARGIN_DEPTH``,
+        its position does).
 
         Raises:
             SawError: a name is missing from the model (the message lists the valid ones) or
@@ -699,9 +711,12 @@ class SawProcess(common.ToolProcess):
         blade = common.lookup(model, obj.mjOBJ_GEOM, c.blade_geom, SawError)
         wood = common.lookup(model, obj.mjOBJ_GEOM, c.wood_geom, SawError)
         fields = ("SawConfig", "block_center", "block_half_size")
-        common.check_box(model, wood, c.block_center, c.block_half_size, SawError, fields)
         if self._model is not model:
+            if c.fit_scene:
+                common.fit_box(model, wood, c.block_center, c.block_half_size)
             self._wood_margin = float(model.geom_margin[wood])
+            self._wood_pos = model.geom_pos[wood].copy()
+        common.check_box(model, wood, c.block_center, c.block_half_size, SawError, fields)
         common.own_contact(model, wood, blade)
         self._model = model
         self._ids = (tool, site, blade, wood)
@@ -711,7 +726,15 @@ class SawProcess(common.ToolProcess):
     def _sync_margin(self) -> None:
         if self._model is None or self._ids is None:
             return
-        self._model.geom_margin[self._ids[3]] = self._wood_margin - self.depth
+        # the blade meets the wood at the kerf's bottom: the wood geom's margin follows the first
+        # MARGIN_DEPTH of the kerf; deeper, the geom itself is lowered by the rest (a margin
+        # deeper than the blade geom is tall would turn the box-box contact sideways)
+        wood = self._ids[3]
+        sink = min(self.depth, MARGIN_DEPTH)
+        self._model.geom_margin[wood] = self._wood_margin - sink
+        if self.depth > sink:
+            self._model.geom_sameframe[wood] = 0  # else MuJoCo ignores geom_pos
+        self._model.geom_pos[wood] = self._wood_pos - np.array([0.0, 0.0, self.depth - sink])
 
     def _normal_force(self, model: mujoco.MjModel, data: mujoco.MjData) -> float:
         """Normal force of the blade-wood contacts of the last step [N]."""

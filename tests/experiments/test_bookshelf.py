@@ -1,0 +1,100 @@
+"""The bookshelf job (paper IV-D): a small job from the shipped skills, its report, bad inputs."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from latr.experiments.bookshelf import (
+    BarJob,
+    BookshelfConfig,
+    BookshelfError,
+    PlateJob,
+    build,
+    package_skill,
+    skill_provenance,
+)
+
+
+@pytest.fixture(scope="module")
+def job(tmp_path_factory):
+    """A small job: one plate with one stroke allowed, one 6 mm bar.
+
+    The plate is flagged unless its one stroke planes it all; the bar is cut through in a few
+    strokes.
+    """
+    out = tmp_path_factory.mktemp("bookshelf") / "job"
+    config = BookshelfConfig(
+        plates=1,
+        bars=1,
+        plate=PlateJob(max_strokes=1, attempts=1),
+        bar=BarJob(section=0.006, attempts=1),
+    )
+    build(out, config, show_progress=False)
+    return out, json.loads((out / "parts.json").read_text())
+
+
+def test_the_shipped_skills_and_their_provenance() -> None:
+    prov = skill_provenance()
+    for tool in ("kanna", "hacksaw"):
+        assert package_skill(tool).is_file()
+        assert prov[tool]["taught"] >= 1 and prov[tool]["episodes"] >= 100
+
+
+def test_a_small_job_measures_every_part_against_its_target(job) -> None:
+    _, summary = job
+    plate, bar = summary["parts"]
+    assert plate["kind"] == "plate" and plate["strokes"] == 1
+    m = plate["measurements"]
+    assert 0 <= m["depth_min_um"] <= m["depth_mean_um"] <= m["depth_max_um"] < 200
+    assert m["stretch_mm"] == pytest.approx(80, abs=5)
+    # a part is within tolerance exactly when it has no problems, and flagged otherwise
+    for part in (plate, bar):
+        assert part["ok"] == (not part["problems"])
+    if m["depth_min_um"] < 15:
+        assert not plate["ok"] and "not all planed" in plate["problems"][0]
+    assert bar["measurements"]["cut_through"] == 1.0
+    assert abs(bar["measurements"]["angle_deg"] - 45.0) < 2.0
+    assert abs(bar["measurements"]["length_mm"] - 250.0) < 5.0
+    assert summary["sim_time_s"] > 0 and summary["peak_motor_temperature_c"] > 25.0
+
+
+def test_the_report_shows_the_parts_pictures_and_the_assembly(job) -> None:
+    out, summary = job
+    report = (out / "report.md").read_text()
+    for part in summary["parts"]:
+        assert (out / part["picture"]).stat().st_size > 1000
+        assert f"| {part['name']} |" in report
+        if not part["ok"]:
+            assert "FLAGGED" in report
+    assert (out / "bookshelf.png").is_file()
+    assert "assembly with adhesive" in report and "peak motor temperature" in report
+
+
+def test_a_part_out_of_reach_is_a_clear_error(tmp_path) -> None:
+    far = BookshelfConfig(plates=0, bars=1, bar=BarJob(section=0.006, offset=(0.4, 0.0, 0.0)))
+    with pytest.raises(BookshelfError, match="beyond the robot's reach"):
+        build(tmp_path / "far", far, show_progress=False)
+
+
+def test_a_missing_skill_and_bad_settings_are_clear_errors(tmp_path) -> None:
+    missing = BookshelfConfig(plates=1, bars=0, kanna_skill=str(tmp_path / "none.zip"))
+    with pytest.raises(BookshelfError, match="no kanna skill"):
+        build(tmp_path / "a", missing, show_progress=False)
+    with pytest.raises(BookshelfError, match="angle"):
+        BarJob(angle=5.0)
+    with pytest.raises(BookshelfError, match="tolerance must be below"):
+        PlateJob(depth=10e-6, tolerance=20e-6)
+    with pytest.raises(BookshelfError, match="plates"):
+        BookshelfConfig(plates=-1)
+
+
+def test_the_command_reports_a_missing_skill(tmp_path) -> None:
+    from typer.testing import CliRunner
+
+    from latr.cli import app
+
+    args = ["bookshelf", "--out", str(tmp_path / "b"), "--bars", "0"]
+    result = CliRunner().invoke(app, [*args, "--kanna-skill", str(tmp_path / "x.zip")])
+    assert result.exit_code == 2 and "no kanna skill" in result.output
