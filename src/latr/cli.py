@@ -81,6 +81,15 @@ def _parse_ir(ir: str | None) -> float | None:
     return value
 
 
+def _cluster(backend: str, address: str | None) -> str | None:
+    """The ``cluster`` of a tool reproduction from ``--backend`` and ``--address``."""
+    if backend not in ("sb3", "ray"):
+        _fail(f"unknown --backend {backend!r}; valid: sb3, ray")
+    if address is not None and backend != "ray":
+        _fail("--address is for --backend ray")
+    return (address or "local") if backend == "ray" else None
+
+
 def make_teacher(
     spec: str, env_id: str, seed: int, web_options: dict[str, Any] | None = None
 ) -> Teacher | None:
@@ -283,9 +292,12 @@ def reproduce_pendulum(
         str,
         typer.Option(
             help="sb3 (one run per process) | fast (batches of runs in lockstep, "
-            "latr.learners.fast)"
+            "latr.learners.fast) | ray (sb3's runs as Ray tasks)"
         ),
     ] = "sb3",
+    address: Annotated[
+        str | None, typer.Option(help="--backend ray: a Ray cluster's address (default: local)")
+    ] = None,
 ) -> None:
     """DQN and LATR (ir = 0.5, 1, 10) on the sparse pendulum: fig3.png, table1.csv/.md."""
     from dataclasses import replace
@@ -315,7 +327,7 @@ def reproduce_pendulum(
         hint = " (give --ir or keep --dqn)" if "nothing to run" in str(err) else ""
         _fail(f"{err}{hint}")
     try:
-        reproduce(out, s, workers=workers, backend=backend)
+        reproduce(out, s, workers=workers, backend=backend, address=address)
     except (FileNotFoundError, ValueError) as err:
         _fail(str(err))
     typer.echo(requests_summary(out, s))
@@ -349,6 +361,12 @@ def reproduce_hacksaw(
             "the simulated person's true force changes, which a real person's are not)"
         ),
     ] = "estimator",
+    backend: Annotated[
+        str, typer.Option(help="sb3 (a pool of processes) | ray (the runs as Ray tasks)")
+    ] = "sb3",
+    address: Annotated[
+        str | None, typer.Option(help="--backend ray: a Ray cluster's address (default: local)")
+    ] = None,
 ) -> None:
     """LATR and DQN on the hacksaw, taught by a simulated person: fig8.png, summary.csv/.md."""
     from dataclasses import replace
@@ -383,7 +401,7 @@ def reproduce_hacksaw(
             env=replace(s.env, reward=judge),
             **chosen,
         )
-        reproduce(out, s, workers=workers)
+        reproduce(out, s, workers=workers, cluster=_cluster(backend, address))
     except (FileNotFoundError, ValueError) as err:
         _fail(str(err))
     typer.echo((out / "summary.md").read_text())
@@ -401,6 +419,12 @@ def reproduce_kanna(
     ] = None,
     ir: Annotated[float | None, typer.Option(help="override LATR's ir (1.0)")] = None,
     dqn: Annotated[bool, typer.Option(help="include the DQN baseline")] = True,
+    backend: Annotated[
+        str, typer.Option(help="sb3 (a pool of processes) | ray (the runs as Ray tasks)")
+    ] = "sb3",
+    address: Annotated[
+        str | None, typer.Option(help="--backend ray: a Ray cluster's address (default: local)")
+    ] = None,
 ) -> None:
     """LATR and DQN on the kanna, taught by a simulated person: fig11.png, summary.csv/.md."""
     from dataclasses import replace
@@ -418,7 +442,7 @@ def reproduce_kanna(
             seeds=s.seeds if seeds is None else seeds,
             episodes=s.episodes if episodes is None else episodes,
         )
-        reproduce(out, s, workers=workers)
+        reproduce(out, s, workers=workers, cluster=_cluster(backend, address))
     except (FileNotFoundError, ValueError) as err:
         _fail(str(err))
     typer.echo((out / "summary.md").read_text())

@@ -70,6 +70,7 @@ def test_the_report_shows_the_parts_pictures_and_the_assembly(job) -> None:
             assert "FLAGGED" in report
     assert (out / "bookshelf.png").is_file()
     assert "assembly with adhesive" in report and "peak motor temperature" in report
+    assert "| teachings |" in report and all(p["teachings"] == 0 for p in summary["parts"])
 
 
 def test_a_part_out_of_reach_is_a_clear_error(tmp_path) -> None:

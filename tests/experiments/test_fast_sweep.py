@@ -51,8 +51,8 @@ def test_a_tiny_sweep_on_the_fast_backend(tmp_path):
         reproduce(tmp_path / "s", replace(tiny, episodes=7), workers=1, backend="fast")
     with pytest.raises(ValueError, match="other settings"):
         reproduce(tmp_path / "s", tiny, workers=1, show_progress=False)
-    with pytest.raises(ValueError, match="unknown backend 'ray'; valid: sb3, fast"):
-        reproduce(tmp_path / "t", tiny, workers=1, backend="ray")
+    with pytest.raises(ValueError, match="unknown backend 'spark'; valid: sb3, fast, ray"):
+        reproduce(tmp_path / "t", tiny, workers=1, backend="spark")
 
 
 def test_the_fast_backend_refuses_settings_it_does_not_run(tmp_path):

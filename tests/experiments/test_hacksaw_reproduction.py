@@ -195,7 +195,7 @@ def test_the_command_refuses_bad_inputs_with_one_line(tmp_path) -> None:
 def test_the_command_defaults_to_the_classifier_and_passes_overrides(monkeypatch, tmp_path):
     seen = {}
 
-    def fake(out, settings, workers=None, show_progress=True):
+    def fake(out, settings, workers=None, show_progress=True, cluster=None):
         seen.update(settings=settings, workers=workers)
         out.mkdir()
         (out / "summary.md").write_text("table\n")

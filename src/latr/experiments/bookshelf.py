@@ -699,8 +699,9 @@ def report_markdown(summary: dict[str, Any], parts: list[Part], config: Bookshel
         f"temperature {summary['peak_motor_temperature_c']:.1f} °C ({summary['hottest_motor']}). "
         "No teaching during the job (the skills are learned).",
         "",
-        "| part | result | attempt | strokes | simulated time [s] | measured | target |",
-        "|---|---|---|---|---|---|---|",
+        "| part | result | attempt | strokes | simulated time [s] | teachings | measured "
+        "| target |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for p in parts:
         m = p.measurements
@@ -723,7 +724,7 @@ def report_markdown(summary: dict[str, Any], parts: list[Part], config: Bookshel
             result += " (" + "; ".join(p.earlier) + ")"
         lines.append(
             f"| {p.name} | {result} | {p.attempt} | {p.strokes} | {p.sim_time_s:.1f} | "
-            f"{measured} | {target} |"
+            f"{p.teachings} | {measured} | {target} |"
         )
     lines += ["", "## The skills", ""]
     for tool in SKILLS:

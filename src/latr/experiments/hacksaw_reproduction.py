@@ -326,6 +326,7 @@ def reproduce(
     settings: HacksawSettings | None = None,
     workers: int | None = None,
     show_progress: bool = True,
+    cluster: str | None = None,
 ) -> Path:
     """Run (or resume) the sweep and write Fig. 8 and the summary into ``out``.
 
@@ -334,6 +335,8 @@ def reproduce(
         settings: the sweep (default: ``HacksawSettings()``, oracle reward).
         workers: parallel processes, >= 1 (default: the number of CPUs).
         show_progress: draw rich progress bars.
+        cluster: None: a pool of worker processes; ``"local"`` or an address: the runs as Ray
+            tasks (:func:`latr.experiments.sweep.run_all`), the same results and layout.
 
     Raises:
         ValueError: bad ``workers``; missing classifier weights (reward ``classifier``);
@@ -361,6 +364,7 @@ def reproduce(
         workers,
         show_progress,
         _finished_line,
+        cluster,
     )
     if settings.baseline_strokes > 0 and not (out / "baseline.json").exists():
         base = fdef_baseline(settings)

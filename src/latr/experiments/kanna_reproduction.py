@@ -174,6 +174,7 @@ def reproduce(
     settings: KannaSettings | None = None,
     workers: int | None = None,
     show_progress: bool = True,
+    cluster: str | None = None,
 ) -> Path:
     """Run (or resume) the sweep and write Fig. 11 and the summary into ``out``.
 
@@ -182,6 +183,8 @@ def reproduce(
         settings: the sweep (default: ``KannaSettings()``).
         workers: parallel processes, >= 1 (default: the number of CPUs).
         show_progress: draw rich progress bars.
+        cluster: None: a pool of worker processes; ``"local"`` or an address: the runs as Ray
+            tasks (:func:`latr.experiments.sweep.run_all`), the same results and layout.
 
     Raises:
         ValueError: bad ``workers``; ``out`` cannot be written, or holds another sweep or a
@@ -207,6 +210,7 @@ def reproduce(
         workers,
         show_progress,
         _finished_line,
+        cluster,
     )
     write_results(out, settings)
     return out

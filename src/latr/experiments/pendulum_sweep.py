@@ -60,9 +60,11 @@ def _run_worker(
     return run_training(spec, run_dir, teacher=teacher, on_episode=report)
 
 
-BACKENDS = ("sb3", "fast")
-"""Who trains the runs: the SB3 backend (one run per process) or the fast backend
-(:mod:`latr.learners.fast`, batches of runs in lockstep)."""
+BACKENDS = ("sb3", "fast", "ray")
+"""Who trains the runs: the SB3 backend (one run per process of the standard library's pool),
+the fast backend (:mod:`latr.learners.fast`, batches of runs in lockstep), or the SB3 backend's
+runs as Ray tasks (a local Ray instance, or a cluster's ``address``: the same runs, the same
+results and layout, so a sweep begun on ``sb3`` resumes on ``ray`` and back)."""
 
 
 def _run_batch_worker(
@@ -113,6 +115,7 @@ def reproduce(
     workers: int | None = None,
     show_progress: bool = True,
     backend: str = "sb3",
+    address: str | None = None,
 ) -> Path:
     """Run (or resume) the sweep and write Fig. 3 and Table I into ``out``.
 
@@ -121,8 +124,10 @@ def reproduce(
         settings: the sweep (default: the paper's).
         workers: parallel processes, >= 1 (default: the number of CPUs).
         show_progress: draw rich progress bars (the fast backend: one line per finished run).
-        backend: ``"sb3"`` (default) or ``"fast"``; a sweep resumes only with the backend that
-            began it (``settings.json`` names the fast one).
+        backend: ``"sb3"`` (default), ``"fast"`` or ``"ray"`` (:data:`BACKENDS`); a sweep
+            begun on ``fast`` resumes only on it (``settings.json`` names it).
+        address: with ``"ray"``: a running Ray cluster's address (None: a local instance of
+            ``workers`` CPUs); its nodes must all see ``out``.
 
     Raises:
         ValueError: bad ``workers``; ``out`` cannot be written, or holds another sweep or a
@@ -160,6 +165,7 @@ def reproduce(
         workers,
         show_progress,
         _finished_line,
+        cluster=(address or "local") if backend == "ray" else None,
     )
     write_results(out, settings)
     return out

@@ -144,11 +144,13 @@ def claim_and_run(
     workers: int,
     show_progress: bool,
     finished_line: Callable[[RunKey, dict[str, Any]], str],
+    cluster: str | None = None,
 ) -> int:
     """A sweep's common course: claim ``out`` for ``wanted``, then run what is not finished.
 
     :func:`claim_settings` (a resumed sweep must have the same settings), then
-    :func:`run_all` on the runs of ``runs`` without a ``summary.json``.
+    :func:`run_all` on the runs of ``runs`` without a ``summary.json`` (on ``cluster``: see
+    :func:`run_all`).
 
     Returns:
         The number of runs made now.
@@ -156,7 +158,7 @@ def claim_and_run(
     claim_settings(out, wanted, mismatch)
     todo = pending_runs(runs, out)
     if todo:
-        run_all(todo, worker, args, out, episodes, workers, show_progress, finished_line)
+        run_all(todo, worker, args, out, episodes, workers, show_progress, finished_line, cluster)
     return len(todo)
 
 
@@ -169,6 +171,7 @@ def run_all(
     workers: int,
     show_progress: bool,
     finished_line: Callable[[RunKey, dict[str, Any]], str],
+    cluster: str | None = None,
 ) -> None:
     """Run ``todo`` in a pool of ``workers`` spawned processes with progress bars.
 
@@ -179,36 +182,37 @@ def run_all(
         args: the worker's arguments after the key (picklable).
         out: the sweep directory.
         episodes: episodes per run (the bars' length).
-        workers: processes (at most one per run).
+        workers: processes (at most one per run); on a new local Ray instance, its CPUs.
         show_progress: draw the bars, and print one line per finished run.
         finished_line: the line printed for a finished run, from its summary.
+        cluster: None: the standard library's process pool; ``"local"``: a local Ray instance
+            started for the sweep; else the address of a running Ray cluster (``ray.init``'s
+            ``address``, e.g. ``"auto"`` or ``"ray://host:10001"``), whose nodes must all see
+            ``out``. Each run is one Ray task of one CPU; the results are the same.
 
     Raises:
         Exception: a worker's error, re-raised.
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
-    ctx = mp.get_context("spawn")
-    manager = ctx.Manager()
-    progress_q = manager.Queue()
     columns = ("{task.description}", BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     with (
         Progress(*columns, disable=not show_progress) as bar,
-        ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool,
+        _process_pool(workers, len(todo))
+        if cluster is None
+        else _ray_pool(cluster, workers) as pool,
     ):
         total = bar.add_task(f"{len(todo)} runs", total=len(todo) * episodes)
         tasks: dict[tuple[str, int], Any] = {}
         done_eps: dict[tuple[str, int], int] = {}
-        futures: dict[Future[dict[str, Any]], RunKey] = {
-            pool.submit(worker, k, *args, str(out), progress_q): k for k in todo
-        }
-        pending = set(futures)
+        handles = {pool.submit(worker, k, *args, str(out), pool.queue): k for k in todo}
+        pending = list(handles)
         finished_runs = 0
         while pending:
-            finished, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+            finished, pending = pool.wait(pending, 0.5)
             while True:
                 try:
-                    algo, seed, n = progress_q.get_nowait()
+                    algo, seed, n = pool.queue.get_nowait()
                 except queue.Empty:
                     break
                 key = (algo, seed)
@@ -217,9 +221,9 @@ def run_all(
                 bar.update(tasks[key], completed=n)
                 bar.advance(total, n - done_eps.get(key, 0))
                 done_eps[key] = n
-            for fut in finished:
-                k = futures[fut]
-                summary = fut.result()  # re-raises a worker's error
+            for handle in finished:
+                k = handles[handle]
+                summary = pool.result(handle)  # re-raises a worker's error
                 if (k.algo, k.seed) in tasks:
                     bar.remove_task(tasks.pop((k.algo, k.seed)))
                 finished_runs += 1
@@ -228,7 +232,77 @@ def run_all(
                         f"[{finished_runs}/{len(todo)}] {finished_line(k, summary)} "
                         f"-> {k.directory(out)}"
                     )
-    manager.shutdown()
+
+
+class _process_pool:
+    """The standard library's process pool (spawned workers) behind :func:`run_all`."""
+
+    def __init__(self, workers: int, n_runs: int) -> None:
+        self.ctx = mp.get_context("spawn")
+        self.workers = min(workers, n_runs)
+
+    def __enter__(self) -> _process_pool:
+        self.manager = self.ctx.Manager()
+        self.queue: Any = self.manager.Queue()
+        self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self.ctx)
+        return self
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Future[Any]:
+        return self.pool.submit(fn, *args)
+
+    def wait(self, pending: list[Any], timeout: float) -> tuple[list[Any], list[Any]]:
+        done, rest = wait(pending, timeout=timeout, return_when=FIRST_COMPLETED)
+        return list(done), list(rest)
+
+    def result(self, handle: Future[Any]) -> Any:
+        return handle.result()
+
+    def __exit__(self, *exc: Any) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=exc[0] is not None)
+        self.manager.shutdown()
+
+
+class _ray_pool:
+    """Ray tasks behind :func:`run_all` (``cluster``: ``"local"`` or an address)."""
+
+    def __init__(self, cluster: str, workers: int) -> None:
+        self.cluster, self.workers = cluster, workers
+
+    def __enter__(self) -> _ray_pool:
+        try:
+            import ray
+            from ray.util.queue import Queue
+        except ImportError as err:  # pragma: no cover - ray is in the dev extra
+            raise ValueError(
+                "--backend ray needs Ray: pip install 'latr[ray]' (or pip install ray)"
+            ) from err
+        self.ray = ray
+        self.started = not ray.is_initialized()
+        if self.started:
+            if self.cluster == "local":
+                ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False)
+            else:
+                ray.init(address=self.cluster, log_to_driver=False)
+        self.queue: Any = Queue()
+        self.remote: dict[Any, Any] = {}
+        return self
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
+        if fn not in self.remote:
+            self.remote[fn] = self.ray.remote(num_cpus=1)(fn)
+        return self.remote[fn].remote(*args)
+
+    def wait(self, pending: list[Any], timeout: float) -> tuple[list[Any], list[Any]]:
+        done, rest = self.ray.wait(pending, num_returns=1, timeout=timeout)
+        return list(done), list(rest)
+
+    def result(self, handle: Any) -> Any:
+        return self.ray.get(handle)
+
+    def __exit__(self, *exc: Any) -> None:
+        self.queue.shutdown()
+        if self.started:
+            self.ray.shutdown()
 
 
 def tool_run(

@@ -1,0 +1,44 @@
+"""DQN on the kanna with one setting changed: does the collapse of Fig. 11 depend on it?
+
+Usage: ``python scripts/kanna_dqn_diagnostic.py VARIANT OUT_DIR`` with VARIANT one of
+``lr1e-4`` (Adam's learning rate 1e-4 instead of 1e-3), ``target1000`` (target network copied
+every 1000 frames instead of 100) or ``gamma095`` (the paper's pendulum gamma 0.95 instead of
+0.99). One seed (0), 400 episodes, no teaching: a diagnostic of the learner, not a reproduction
+(about 7 minutes). ``docs/results/kanna/diagnostic/`` holds the episode logs and summaries of the
+first two, quoted in ``docs/results/kanna/README.md``.
+"""
+
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from latr.experiments.kanna_reproduction import ENV_ID, INFO_KEYS, KannaSettings
+from latr.experiments.runner import TrainSpec, run_training
+
+
+def main() -> None:
+    """Train the variant into OUT_DIR."""
+    name, out = sys.argv[1], Path(sys.argv[2])
+    s = KannaSettings()
+    variants = {
+        "lr1e-4": replace(s.dqn, learning_rate=1e-4),
+        "target1000": replace(s.dqn, target_update_interval=1000),
+        "gamma095": replace(s.dqn, gamma=0.95),
+    }
+    if name not in variants:
+        raise SystemExit(f"unknown variant {name!r}; valid: {', '.join(variants)}")
+    spec = TrainSpec(
+        env_id=ENV_ID,
+        algorithm="dqn",
+        latr=None,
+        seed=0,
+        episodes=s.episodes,
+        dqn=variants[name],
+        env_kwargs={"config": s.env},
+        info_keys=INFO_KEYS,
+    )
+    run_training(spec, out, teacher=None)
+
+
+if __name__ == "__main__":
+    main()
