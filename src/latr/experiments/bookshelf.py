@@ -33,8 +33,11 @@ Choices (all in :class:`BookshelfConfig`):
   go on until the cut is through. The measured **cut angle** is the bar's placement (45 deg plus
   the person's clamping error, drawn per bar) plus the blade's mean heading deviation over the
   cut (the tool frame's yaw against the plan's, weighted by the depth each stroke cut); the
-  **length** is the marked length plus the blade's mean sideways drift from the marked line
-  (sawn on the waste side of the line, so the kerf does not shorten the part).
+  **length** is the marked length plus the blade's mean sideways drift where it crosses the bar
+  (the distance of the bar's centre from the blade's plane, against that at rest before the
+  first stroke: the person clamps the bar with its mark under the blade, and the robot saws on
+  the waste side of the mark, so the kerf does not shorten the part). The length tolerance of
+  ±2 mm is a hand-sawn part's; the blade held by the hands' impedance drifts by about 1 mm.
 - **Time and heat**: simulated time counts every settled reset (0.3 s) and frame (20 ms); the
   motor temperatures integrate the actuators' torques of every frame of the whole job in order
   (:mod:`latr.robot.thermal`), the peak is reported.

@@ -1,6 +1,6 @@
 """Reproduction of the planer experiment (paper IV-C: Fig. 11 and the 32 teaching requests).
 
-"We conducted 400 episodes of training" with LATR (IV-C-1): here on ``latr/Kanna-v0`` (one pull
+LATR trained "for 400 episodes" (IV-C-2), here on ``latr/Kanna-v0`` (one pull
 of 60 frames per episode, +1 when the simulated expert judges the stroke handled correctly, -1
 when not), LATR taught by :class:`latr.teachers.kinesthetic_kanna.KannaTeacher` (a simulated
 person pushing on the arms; rejected teachings are not stored). The paper ran LATR only; a DQN
