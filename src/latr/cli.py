@@ -81,6 +81,16 @@ def _parse_ir(ir: str | None) -> float | None:
     return value
 
 
+ToolBackend = Annotated[
+    str, typer.Option(help="sb3 (a pool of processes) | ray (the runs as Ray tasks)")
+]
+"""``--backend`` of the tool reproductions (see :func:`_cluster`)."""
+RayAddress = Annotated[
+    str | None, typer.Option(help="--backend ray: a Ray cluster's address (default: local)")
+]
+"""``--address`` of the reproductions."""
+
+
 def _cluster(backend: str, address: str | None) -> str | None:
     """The ``cluster`` of a tool reproduction from ``--backend`` and ``--address``."""
     if backend not in ("sb3", "ray"):
@@ -295,9 +305,7 @@ def reproduce_pendulum(
             "latr.learners.fast) | ray (sb3's runs as Ray tasks)"
         ),
     ] = "sb3",
-    address: Annotated[
-        str | None, typer.Option(help="--backend ray: a Ray cluster's address (default: local)")
-    ] = None,
+    address: RayAddress = None,
 ) -> None:
     """DQN and LATR (ir = 0.5, 1, 10) on the sparse pendulum: fig3.png, table1.csv/.md."""
     from dataclasses import replace
@@ -361,12 +369,8 @@ def reproduce_hacksaw(
             "the simulated person's true force changes, which a real person's are not)"
         ),
     ] = "estimator",
-    backend: Annotated[
-        str, typer.Option(help="sb3 (a pool of processes) | ray (the runs as Ray tasks)")
-    ] = "sb3",
-    address: Annotated[
-        str | None, typer.Option(help="--backend ray: a Ray cluster's address (default: local)")
-    ] = None,
+    backend: ToolBackend = "sb3",
+    address: RayAddress = None,
 ) -> None:
     """LATR and DQN on the hacksaw, taught by a simulated person: fig8.png, summary.csv/.md."""
     from dataclasses import replace
@@ -419,12 +423,8 @@ def reproduce_kanna(
     ] = None,
     ir: Annotated[float | None, typer.Option(help="override LATR's ir (1.0)")] = None,
     dqn: Annotated[bool, typer.Option(help="include the DQN baseline")] = True,
-    backend: Annotated[
-        str, typer.Option(help="sb3 (a pool of processes) | ray (the runs as Ray tasks)")
-    ] = "sb3",
-    address: Annotated[
-        str | None, typer.Option(help="--backend ray: a Ray cluster's address (default: local)")
-    ] = None,
+    backend: ToolBackend = "sb3",
+    address: RayAddress = None,
 ) -> None:
     """LATR and DQN on the kanna, taught by a simulated person: fig11.png, summary.csv/.md."""
     from dataclasses import replace

@@ -62,20 +62,42 @@ class ConsoleConfig:
     """Tool teaching: range of each forearm's push [N] (down positive; negative lifts)."""
 
     def __post_init__(self) -> None:
-        lo, hi = self.push_limits
-        if not (self.push_step > 0 and lo <= 0 <= hi):
-            raise TeachingError(
-                "ConsoleConfig.push_step must be > 0 and push_limits (low, high) hold 0, got "
-                f"{self.push_step!r}, {self.push_limits!r}"
-            )
-        if not 0 < self.frame_seconds <= 5:
-            raise TeachingError(
-                f"ConsoleConfig.frame_seconds must lie in (0, 5] s, got {self.frame_seconds!r}"
-            )
-        if not (isinstance(self.max_frames, int) and self.max_frames >= 1):
-            raise TeachingError(
-                f"ConsoleConfig.max_frames must be an int >= 1, got {self.max_frames!r}"
-            )
+        check_pacing(self)
+
+
+def check_pacing(config: Any) -> None:
+    """Check the fields a person's teaching configs share.
+
+    ``frame_seconds``, ``max_frames``, ``push_step`` and ``push_limits`` of a
+    :class:`ConsoleConfig` or a ``WebConfig``.
+
+    Raises:
+        TeachingError: naming the config, the field and its valid range.
+    """
+    name = type(config).__name__
+    lo, hi = config.push_limits
+    if not (config.push_step > 0 and lo <= 0 <= hi):
+        raise TeachingError(
+            f"{name}.push_step must be > 0 N and push_limits (low, high) around 0 N, got "
+            f"{config.push_step!r}, {config.push_limits!r}"
+        )
+    if not 0 < config.frame_seconds <= 5:
+        raise TeachingError(
+            f"{name}.frame_seconds must lie in (0, 5] s, got {config.frame_seconds!r}"
+        )
+    if not (isinstance(config.max_frames, int) and config.max_frames >= 1):
+        raise TeachingError(f"{name}.max_frames must be an int >= 1, got {config.max_frames!r}")
+
+
+def teaching_summary(run: Any) -> str:
+    """A tool teaching in words: its reward, the cut it made (hacksaw) and whether it fell."""
+    stroke = run.infos[-1].get("stroke", {}) if run.infos else {}
+    words = [f"reward {float(np.sum(run.rewards)):g}"]
+    if "depth_gain" in stroke:
+        words.append(f"cut {1e3 * float(stroke['depth_gain']):.2f} mm")
+    if stroke.get("fell"):
+        words.append("the robot fell")
+    return ", ".join(words)
 
 
 def key_actions(n: int) -> dict[str, int]:
@@ -303,13 +325,7 @@ class ConsoleTeacher:
 
         with self._keys_mode():
             run = env.run_teaching(person, seed=seed)  # type: ignore[attr-defined]
-        stroke = run.infos[-1].get("stroke", {}) if run.infos else {}
-        words = [f"reward {float(np.sum(run.rewards)):g}"]
-        if "depth_gain" in stroke:
-            words.append(f"cut {1e3 * float(stroke['depth_gain']):.2f} mm")
-        if stroke.get("fell"):
-            words.append("the robot fell")
-        self._say(f"the teaching took {len(run.rewards)} frames: {', '.join(words)}.")
+        self._say(f"the teaching took {len(run.rewards)} frames: {teaching_summary(run)}.")
         if not self._accepted(started, len(run.rewards)):
             return None
         press = run.states[:, list(PRESS_FEATURES)].astype(float)
@@ -325,4 +341,11 @@ class ConsoleTeacher:
         }
 
 
-__all__ = ["ConsoleConfig", "ConsoleTeacher", "key_actions", "parse_keys"]
+__all__ = [
+    "ConsoleConfig",
+    "ConsoleTeacher",
+    "check_pacing",
+    "key_actions",
+    "parse_keys",
+    "teaching_summary",
+]

@@ -68,6 +68,7 @@ import gymnasium as gym
 import numpy as np
 
 from latr.core.teacher import Demonstration, TeachingError
+from latr.teachers.console import MAX_ACTIONS, check_pacing, teaching_summary
 from latr.teachers.speech import Speaker
 
 logger = logging.getLogger(__name__)
@@ -88,9 +89,6 @@ OUTCOMES = ("stored", "rejected", "declined", "abandoned", "empty")
 """How a request ends: stored (accepted), rejected (after teaching), declined (Reject before
 Start), abandoned (no browser for ``abandon_seconds``), empty (stopped before the first
 frame). Only ``stored`` gives a demonstration."""
-
-MAX_ACTIONS = 10
-"""The most discrete actions the keys can drive (digits 0-9)."""
 
 LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
 """Hosts that only this machine can reach."""
@@ -124,20 +122,7 @@ class WebConfig:
     """Tools: width and height of the rendered scene [px]."""
 
     def __post_init__(self) -> None:
-        lo, hi = self.push_limits
-        if not (self.push_step > 0 and lo <= 0 <= hi):
-            raise TeachingError(
-                "WebConfig.push_step must be > 0 N and push_limits (low, high) around 0 N, got "
-                f"{self.push_step!r}, {self.push_limits!r}"
-            )
-        if not 0 < self.frame_seconds <= 5:
-            raise TeachingError(
-                f"WebConfig.frame_seconds must lie in (0, 5] s, got {self.frame_seconds!r}"
-            )
-        if not (isinstance(self.max_frames, int) and self.max_frames >= 1):
-            raise TeachingError(
-                f"WebConfig.max_frames must be an int >= 1, got {self.max_frames!r}"
-            )
+        check_pacing(self)
         if not (isinstance(self.port, int) and 0 <= self.port <= 65535):
             raise TeachingError(f"WebConfig.port must be an int in [0, 65535], got {self.port!r}")
         if not self.abandon_seconds > 0:
@@ -1012,12 +997,6 @@ class WebTeacher:
             return None
         press = run.states[:, list(PRESS_FEATURES)].astype(float)
         cfg = env.config
-        stroke = run.infos[-1].get("stroke", {}) if run.infos else {}
-        words = [f"reward {float(np.sum(run.rewards)):g}"]
-        if "depth_gain" in stroke:
-            words.append(f"cut {1e3 * float(stroke['depth_gain']):.2f} mm")
-        if stroke.get("fell"):
-            words.append("the robot fell")
         return _Taught(
             states=np.asarray(run.states),
             rewards=np.asarray(run.rewards, dtype=float),
@@ -1025,7 +1004,7 @@ class WebTeacher:
             truncated=np.asarray(run.truncated, dtype=bool),
             hidden_actions=hidden_actions(press, cfg.action_steps, cfg.target_limits),
             keys=keys,
-            summary=", ".join(words),
+            summary=teaching_summary(run),
         )
 
     def _render_tool(self) -> str | None:
