@@ -21,7 +21,8 @@ def check_registered(env_id: str, cls: type, short_config: Any) -> Ends:
     Args:
         env_id: the registered id.
         cls: the environment class.
-        short_config: a config of 3 frames.
+        short_config: a config of 3 frames (its ``stroke_end_terminal`` says how the third
+            ends).
 
     Returns:
         ``(reward, terminated, truncated)`` of each frame of a 3-frame episode of ``KEEP``.
@@ -33,7 +34,8 @@ def check_registered(env_id: str, cls: type, short_config: Any) -> Ends:
     short = gym.make(env_id, config=short_config)
     short.reset(seed=0)
     ends = [short.step(KEEP)[1:4] for _ in range(3)]
-    assert [e[1:] for e in ends] == [(False, False), (False, False), (False, True)]
+    last = (True, False) if short_config.stroke_end_terminal else (False, True)
+    assert [e[1:] for e in ends] == [(False, False), (False, False), last]
     assert short.unwrapped.max_episode_steps == 3  # type: ignore[attr-defined]
     return ends
 

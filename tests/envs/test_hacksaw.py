@@ -60,6 +60,8 @@ def raise_then_keep(n_up: int, total: int = 80) -> list[int]:
 # ------------------------------------------------------------------ registration, checker
 def test_check_env_passes_and_is_registered(registered) -> None:
     registered(HACKSAW_ID, HacksawEnv, HacksawConfig(n_frames=3))
+    assert not HacksawConfig().stroke_end_terminal  # sawing goes on: a stroke's end truncates
+    registered(HACKSAW_ID, HacksawEnv, HacksawConfig(n_frames=3, stroke_end_terminal=True))
 
 
 def test_the_motion_is_generated_once_and_closes_the_stroke(env: HacksawEnv) -> None:

@@ -46,6 +46,10 @@ def press(env: KannaEnv, target: tuple[float, float], seed: int = 0):
 def test_check_env_passes_and_is_registered(registered) -> None:
     ends = registered(KANNA_ID, KannaEnv, KannaConfig(n_frames=3))
     assert ends[0][0] == ends[1][0] == 0.0 and ends[2][0] in (1.0, -1.0)
+    # a pull ends terminated (nothing to bootstrap from); truncated where asked
+    assert KannaConfig().stroke_end_terminal
+    truncating = registered(KANNA_ID, KannaEnv, KannaConfig(n_frames=3, stroke_end_terminal=False))
+    assert truncating[2][0] in (1.0, -1.0)
 
 
 def test_the_motion_is_one_level_pull_generated_once(env: KannaEnv) -> None:
@@ -65,6 +69,7 @@ def test_the_motion_is_one_level_pull_generated_once(env: KannaEnv) -> None:
     ("make", "words"),
     [
         (lambda: KannaConfig(n_frames=0), "n_frames"),
+        (lambda: KannaConfig(stroke_end_terminal=1), "stroke_end_terminal"),  # type: ignore[arg-type]
         (lambda: KannaConfig(target_limits=(5.0, 1.0)), "target_limits"),
         (lambda: KannaConfig(reward_success=-1.0), "reward_success"),
         (lambda: KannaConfig(sim=SimConfig()), "'planer' scene"),
@@ -201,7 +206,7 @@ def test_teaching_pushes_on_the_forearms(env: KannaEnv) -> None:
     free, taught = env.run_teaching(push(0.0), seed=0), env.run_teaching(push(100.0), seed=0)
     assert free.states.shape == (61, 20) and taught.teacher_forces.shape == (60, 2, 3)
     np.testing.assert_allclose(taught.teacher_forces[30], [[0, 0, 0], [0, 0, -100.0]])
-    assert taught.truncated[-1] and not taught.terminated.any()
+    assert taught.terminated[-1] and not taught.truncated.any()  # a pull is a whole task
     assert free.rewards[-1] == -1.0  # F_def alone skips
     left_free, left_taught = free.states[11:, 18].mean(), taught.states[11:, 18].mean()
     assert left_taught > left_free + 8.0  # the wrist sensor sees robot + teacher

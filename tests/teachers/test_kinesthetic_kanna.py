@@ -22,7 +22,7 @@ def test_a_stored_teaching_holds_states_and_hidden_actions_only(teacher: KannaTe
     assert demo is not None
     assert demo.obs.shape == (60, 20) and demo.next_obs.shape == (60, 20)
     np.testing.assert_array_equal(demo.obs[1:], demo.next_obs[:-1])
-    assert demo.rewards[-1] == 1.0 and demo.truncated[-1] and not demo.terminated.any()
+    assert demo.rewards[-1] == 1.0 and demo.terminated[-1] and not demo.truncated.any()
     assert demo.hidden_actions is not None and demo.hidden_actions.shape == (60,)
     assert ((0 <= demo.hidden_actions) & (demo.hidden_actions < 25)).all()
     # the person pressed the head (left) hard and held the tail (right) back

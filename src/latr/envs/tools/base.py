@@ -160,6 +160,7 @@ class FrameConfig:
 
     sim: SimConfig
     action_steps: tuple[float, ...]
+    stroke_end_terminal: bool
 
     @property
     def frame_dt(self) -> float:
@@ -179,6 +180,8 @@ def check_config(config: ToolEnvConfig, error: type[ValueError]) -> None:
     steps = config.action_steps
     if len(steps) < 1 or not all(isinstance(s, int | float) and math.isfinite(s) for s in steps):
         raise error(f"action_steps must be finite numbers [N], got {steps!r}")
+    if not isinstance(config.stroke_end_terminal, bool):
+        raise error(f"stroke_end_terminal must be a bool, got {config.stroke_end_terminal!r}")
     lo, hi = config.target_limits
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise error(
@@ -470,14 +473,18 @@ class ToolEnv(gym.Env[np.ndarray, np.int64], Generic[C]):
     def _advance(self, obs: FrameObservation) -> tuple[bool, bool]:
         """Count the frame and push its features into the state; ``(terminated, truncated)``.
 
-        Terminated: the robot fell. Truncated: frame ``n_frames``. Either ends the episode.
+        Terminated: the robot fell, or frame ``n_frames`` where ``stroke_end_terminal`` (the
+        stroke is the task: nothing follows it). Truncated: frame ``n_frames`` otherwise (the
+        learner bootstraps from the state after it, as if the work went on). Either ends the
+        episode.
         """
         fell = bool(obs.fallen)
         self._frame_index += 1
         self._history = np.roll(self._history, -1, axis=0)
         self._history[-1] = self._features(obs)
-        terminated = fell
-        truncated = not fell and self._frame_index >= self.config.n_frames
+        end = self._frame_index >= self.config.n_frames
+        terminated = fell or (end and self.config.stroke_end_terminal)
+        truncated = end and not terminated
         if terminated or truncated:
             self._over = True
         return terminated, truncated

@@ -320,6 +320,12 @@ class HacksawConfig(base.FrameConfig):
     """Bound of the force features in the observation space [N] (values are clipped)."""
     velocity_bound: float = 2.0
     """Bound of the velocity feature in the observation space [m/s] (values are clipped)."""
+    stroke_end_terminal: bool = False
+    """End the episode at the stroke's last frame as ``terminated`` (True) or ``truncated``
+    (False, the default: sawing goes on stroke after stroke until the cut is through, so the
+    learner bootstraps from the state after the stroke; with the frame rewards and gamma 0.95
+    this reaches about 20 frames ahead). The kanna's pulls are separate tasks and end
+    ``terminated`` (``KannaConfig.stroke_end_terminal``)."""
 
     def __post_init__(self) -> None:
         base.check_config(self, HacksawError)

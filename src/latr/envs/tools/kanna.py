@@ -260,6 +260,16 @@ class KannaConfig(base.FrameConfig):
     """Bound of the force features in the observation space [N] (values are clipped)."""
     velocity_bound: float = 2.0
     """Bound of the velocity feature in the observation space [m/s] (values are clipped)."""
+    stroke_end_terminal: bool = True
+    """End the episode at the pull's last frame as ``terminated`` (True) or ``truncated``.
+
+    The paper leaves it open. A pull is one whole task here: the expert's verdict is its only
+    reward, the board is unplaned again at the next reset, and nothing this pull does earns
+    anything later. Truncation would make the learner bootstrap from the state after the last
+    frame, which carries no time and looks like the pull's last frames, so the values chain
+    over pulls towards ``reward / (1 - gamma)``: measured with a truncated pull (the
+    ``before_terminal/`` runs of ``docs/results/kanna``), the trained Q-network gave 28-31 for
+    returns of +-1, and learning collapsed."""
 
     def __post_init__(self) -> None:
         base.check_config(self, KannaError)
