@@ -2,8 +2,10 @@
 
 Usage: ``python scripts/kanna_dqn_diagnostic.py VARIANT OUT_DIR`` with VARIANT one of
 ``lr1e-4`` (Adam's learning rate 1e-4 instead of 1e-3), ``target1000`` (target network copied
-every 1000 frames instead of 100) or ``gamma095`` (the paper's pendulum gamma 0.95 instead of
-0.99). One seed (0), 400 episodes, no teaching: a diagnostic of the learner, not a reproduction
+every 1000 frames instead of 100), ``gamma095`` (the paper's pendulum gamma 0.95 instead of
+0.99), ``observe_plan`` (the state also holds the press targets and the pull's phase,
+``KannaConfig.observe_plan``) or ``truncated`` (the pull's end truncates instead of terminating,
+as before ``KannaConfig.stroke_end_terminal``). One seed (0), 400 episodes, no teaching: a diagnostic of the learner, not a reproduction
 (about 7 minutes). ``docs/results/kanna/diagnostic/`` holds the episode logs and summaries of the
 first two, quoted in ``docs/results/kanna/README.md``.
 """
@@ -21,20 +23,23 @@ def main() -> None:
     name, out = sys.argv[1], Path(sys.argv[2])
     s = KannaSettings()
     variants = {
-        "lr1e-4": replace(s.dqn, learning_rate=1e-4),
-        "target1000": replace(s.dqn, target_update_interval=1000),
-        "gamma095": replace(s.dqn, gamma=0.95),
+        "lr1e-4": (replace(s.dqn, learning_rate=1e-4), s.env),
+        "target1000": (replace(s.dqn, target_update_interval=1000), s.env),
+        "gamma095": (replace(s.dqn, gamma=0.95), s.env),
+        "observe_plan": (s.dqn, replace(s.env, observe_plan=True)),
+        "truncated": (s.dqn, replace(s.env, stroke_end_terminal=False)),
     }
     if name not in variants:
         raise SystemExit(f"unknown variant {name!r}; valid: {', '.join(variants)}")
+    dqn, env = variants[name]
     spec = TrainSpec(
         env_id=ENV_ID,
         algorithm="dqn",
         latr=None,
         seed=0,
         episodes=s.episodes,
-        dqn=variants[name],
-        env_kwargs={"config": s.env},
+        dqn=dqn,
+        env_kwargs={"config": env},
         info_keys=INFO_KEYS,
     )
     run_training(spec, out, teacher=None)

@@ -244,3 +244,21 @@ def test_a_board_placed_elsewhere_gets_its_own_motion() -> None:
     assert env.sim.data.site_xpos[env.sim.model.site("tool_edge").id][0] > 0.43
     _, info = press(env, EXPERT)
     assert not info["fell"] and info["stroke"]["shaving_length"] > 0.05
+
+
+def test_observe_plan_appends_the_target_offsets_and_the_phase() -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    env = KannaEnv(KannaConfig(n_frames=4, observe_plan=True))
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (23,) and env.observation_space.shape == (23,)
+    np.testing.assert_array_equal(obs[20:], [0.0, 0.0, 0.0])
+    obs, *_ = env.step(0)  # +1 N on both hands
+    obs, *_ = env.step(4)  # +1 right, -1 left
+    np.testing.assert_allclose(obs[20:], [2.0, 0.0, 0.5])
+    assert env.observation_space.contains(obs)
+    plain, _ = KannaEnv(KannaConfig(n_frames=4)).reset(seed=0)
+    np.testing.assert_array_equal(
+        plain, KannaEnv(KannaConfig(n_frames=4, observe_plan=True)).reset(seed=0)[0][:20]
+    )

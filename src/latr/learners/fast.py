@@ -43,7 +43,6 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from latr.core.demo_buffer import DemoTransitions
 from latr.core.loop import EpisodeRecord, LATRConfig, LATRLoop, ReplayTransitions
 from latr.core.teacher import Teacher
 from latr.learners.errors import LATRError
@@ -153,6 +152,9 @@ class FastDQN:
         self.adam_m = [torch.zeros_like(p) for p in self.params]
         self.adam_v = [torch.zeros_like(p) for p in self.params]
         self.adam_steps = torch.zeros(len(self.params), R, dtype=dtype)  # per layer, per run
+        # each run's slice of each tensor, as views: Adam updates a subset of runs in place
+        self._views = [_slices(t) for t in (self.params, self.adam_m, self.adam_v)]
+        self._step_views = [list(row.unbind(0)) for row in self.adam_steps.unbind(0)]
         self.act_fn = torch.tanh if dqn.activation == "tanh" else torch.relu
         cap = int(horizon)
         self.obs_buf = np.zeros((R, cap, self.obs_dim), np.float32)
@@ -171,6 +173,18 @@ class FastDQN:
         ]
         self.episodes: list[list[EpisodeRecord]] = [[] for _ in runs]
         self.updates = np.zeros(R, np.int64)  # gradient updates made, replay and demonstration
+        # each run's labelled D_demo, copied after every change (at an episode's end), so that
+        # one gather draws every mover's minibatch; rows grow as the largest buffer does
+        self._demo = {
+            k: np.zeros((R, 0, *shape), np.float32)
+            for k, shape in (
+                ("obs", (self.obs_dim,)),
+                ("next", (self.obs_dim,)),
+                ("r", ()),
+                ("t", ()),
+            )
+        }
+        self._demo_act = np.zeros((R, 0), np.int64)
         self._obs = np.zeros((R, self.obs_dim), np.float32)
         self._needs_reset = np.ones(R, bool)
         self._ep_return = np.zeros(R)
@@ -203,17 +217,29 @@ class FastDQN:
             coef = (MAX_GRAD_NORM / (torch.linalg.vector_norm(norms, dim=0) + 1e-6)).clamp(max=1.0)
             for g in grads:
                 g.mul_(coef.view((-1,) + (1,) * (g.dim() - 1)))
-            p_new = params  # every run: self.params, updated in place; else copies
-            m = [pick(t) for t in self.adam_m]
-            v = [pick(t) for t in self.adam_v]
-            steps = self.adam_steps if every else self.adam_steps.index_select(1, ix)
-            _adam(p_new, list(grads), m, v, steps, self.dqn.learning_rate)
-            if not every:
-                self.adam_steps.index_copy_(1, ix, steps)
-                for k in range(len(self.params)):
-                    self.params[k].index_copy_(0, ix, p_new[k])
-                    self.adam_m[k].index_copy_(0, ix, m[k])
-                    self.adam_v[k].index_copy_(0, ix, v[k])
+            if every:
+                self.adam_steps.add_(1.0)
+            else:
+                self.adam_steps[:, ix] += 1.0
+            if every and bool((self.adam_steps == self.adam_steps[:, :1]).all()):
+                # one count for every run: whole layers at once
+                steps = [row[0].clone() for row in self._step_views]
+                _adam(
+                    self.params,
+                    list(grads),
+                    self.adam_m,
+                    self.adam_v,
+                    steps,
+                    self.dqn.learning_rate,
+                )
+            else:  # each run's slice, in place, with its own count
+                rows = idx.tolist()
+                pv, mv, vv = (
+                    [views[k][r] for k in range(len(views)) for r in rows] for views in self._views
+                )
+                gv = [x for g in grads for x in g.unbind(0)]
+                steps = [row[r] for row in self._step_views for r in rows]
+                _adam(pv, gv, mv, vv, steps, self.dqn.learning_rate)
         self.updates[idx] += 1
 
     def _replay_batch(self, idx: np.ndarray) -> tuple[torch.Tensor, ...]:
@@ -230,19 +256,52 @@ class FastDQN:
         )
 
     def _demo_batch(self, idx: np.ndarray) -> tuple[torch.Tensor, ...]:
-        """A minibatch per run of ``idx`` from its demonstration buffer (LATR's generator)."""
-        parts: list[DemoTransitions] = []
+        """A minibatch per run of ``idx`` from its D_demo, drawn with LATR's generator.
+
+        The draw is :meth:`LATRLoop.sample_demo`'s (``rng.integers(0, len(D_demo), B)``); the
+        rows come from the copies :meth:`_copy_demo` keeps.
+        """
+        B = self.dqn.batch_size
+        draws = []
         for r in idx:
             loop = self.loops[r]
             assert loop is not None
-            parts.append(loop.sample_demo(self.dqn.batch_size))
+            draws.append(loop.rng.integers(0, len(loop.demo_buffer), size=B))
+        rows = np.stack(draws)
+        runs = idx[:, None]
+        d = self._demo
         return self._tensors(
-            np.stack([b.observations for b in parts]),
-            np.stack([b.actions[:, 0] for b in parts]),
-            np.stack([b.rewards for b in parts]),
-            np.stack([b.next_observations for b in parts]),
-            np.stack([b.terminated for b in parts]),
+            d["obs"][runs, rows],
+            self._demo_act[runs, rows],
+            d["r"][runs, rows],
+            d["next"][runs, rows],
+            d["t"][runs, rows],
         )
+
+    def _copy_demo(self, r: int) -> None:
+        """Copy run r's D_demo (labelled, or as it is) into the batch's arrays."""
+        loop = self.loops[r]
+        if loop is None:
+            return
+        buf = loop.demo_buffer
+        n = len(buf)
+        if n == 0:
+            return
+        if n > self._demo_act.shape[1]:  # grow every run's rows (doubling)
+            cap = max(n, 2 * self._demo_act.shape[1])
+            for k, a in self._demo.items():
+                grown = np.zeros((a.shape[0], cap, *a.shape[2:]), a.dtype)
+                grown[:, : a.shape[1]] = a
+                self._demo[k] = grown
+            act = np.zeros((self.n_runs, cap), np.int64)
+            act[:, : self._demo_act.shape[1]] = self._demo_act
+            self._demo_act = act
+        d = self._demo
+        d["obs"][r, :n] = buf.observations[:n].reshape(n, self.obs_dim)
+        d["next"][r, :n] = buf.next_observations[:n].reshape(n, self.obs_dim)
+        d["r"][r, :n] = buf.rewards[:n]
+        d["t"][r, :n] = buf.terminated[:n]
+        self._demo_act[r, :n] = buf.actions[:n].reshape(n)
 
     def _tensors(self, *arrays: np.ndarray) -> tuple[torch.Tensor, ...]:
         obs, act, rew, nxt, term = arrays
@@ -273,6 +332,7 @@ class FastDQN:
                 loop.last_episode = len(self.episodes[r]) + n_episodes
                 if not loop.started:
                     loop.start_episode(self.learners[r])  # lines 4-8 of the first episode
+                self._copy_demo(r)
         while True:
             active = np.flatnonzero(np.array([len(e) for e in self.episodes]) < goal)
             if not len(active):
@@ -360,6 +420,7 @@ class FastDQN:
             if loop is not None:
                 rec = loop.flush(self.learners[r], int(self.timesteps[r]))
                 assert rec is not None
+                self._copy_demo(r)  # relabelled, maybe taught
             else:
                 success = info.get("is_success")
                 rec = EpisodeRecord(
@@ -437,36 +498,25 @@ def _adam(
     grads: list[torch.Tensor],
     m: list[torch.Tensor],
     v: list[torch.Tensor],
-    steps: torch.Tensor,
+    steps: list[torch.Tensor],
     lr: float,
 ) -> None:
-    """Adam on every run's slice of every layer, each slice with its own step count.
+    """Adam on tensors updated in place, each with its own step count (already incremented).
 
-    ``params[k]``, ``grads[k]``, ``m[k]``, ``v[k]``: ``[S, ...]``, updated in place;
-    ``steps [n_layers, S]`` counts each slice's updates (incremented here). Where every run
-    has made as many updates, each layer goes to the fused kernel whole.
+    ``params[i]``, ``grads[i]``, ``m[i]``, ``v[i]``: one tensor each (a whole layer of every
+    run, or one run's slice of a layer); ``steps[i]``: its update count, 0-d. PyTorch's fused
+    kernel, elementwise: a run's numbers do not depend on how the tensors are grouped.
     """
     b1, b2 = ADAM_BETAS
     fused = getattr(torch, "_fused_adam_", None)
     if fused is not None and params[0].device.type == "cpu":
-        steps.add_(1.0)
-        if bool((steps == steps[:, :1]).all()):  # one count for every run: whole layers at once
-            step_list = [row[:1].clone().reshape(()) for row in steps.unbind(0)]
-            p_list, g_list, m_list, v_list = params, grads, m, v
-        else:  # each run's slice with its own count
-
-            def slices(ts: list[torch.Tensor]) -> list[torch.Tensor]:
-                return [x for t in ts for x in t.unbind(0)]
-
-            step_list = [x.clone() for row in steps.unbind(0) for x in row.unbind(0)]
-            p_list, g_list, m_list, v_list = slices(params), slices(grads), slices(m), slices(v)
         fused(
-            p_list,
-            g_list,
-            m_list,
-            v_list,
+            params,
+            grads,
+            m,
+            v,
             [],
-            step_list,
+            steps,
             lr=lr,
             beta1=b1,
             beta2=b2,
@@ -476,14 +526,16 @@ def _adam(
             maximize=False,
         )
         return
-    steps.add_(1.0)
-    for k, (p, g) in enumerate(zip(params, grads, strict=True)):  # pragma: no cover
-        shape = (-1,) + (1,) * (g.dim() - 1)
-        n = steps[k]
-        m[k].mul_(b1).add_(g, alpha=1.0 - b1)
-        v[k].mul_(b2).addcmul_(g, g, value=1.0 - b2)
-        denom = (v[k].sqrt() / (1.0 - b2**n).sqrt().view(shape)).add_(ADAM_EPS)
-        p.sub_((lr / (1.0 - b1**n)).view(shape) * m[k] / denom)
+    for p, g, mk, vk, n in zip(params, grads, m, v, steps, strict=True):  # pragma: no cover
+        mk.mul_(b1).add_(g, alpha=1.0 - b1)
+        vk.mul_(b2).addcmul_(g, g, value=1.0 - b2)
+        denom = (vk.sqrt() / math.sqrt(1.0 - b2 ** float(n))).add_(ADAM_EPS)
+        p.sub_(lr / (1.0 - b1 ** float(n)) * mk / denom)
+
+
+def _slices(tensors: Sequence[torch.Tensor]) -> list[list[torch.Tensor]]:
+    """Per tensor, the view of each run's slice (``t[r]``)."""
+    return [list(t.unbind(0)) for t in tensors]
 
 
 def _init_params(sizes: Sequence[int], seeds: Sequence[int], dtype: torch.dtype) -> list[Any]:

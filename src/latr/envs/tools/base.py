@@ -161,6 +161,7 @@ class FrameConfig:
     sim: SimConfig
     action_steps: tuple[float, ...]
     stroke_end_terminal: bool
+    observe_plan: bool
 
     @property
     def frame_dt(self) -> float:
@@ -180,8 +181,9 @@ def check_config(config: ToolEnvConfig, error: type[ValueError]) -> None:
     steps = config.action_steps
     if len(steps) < 1 or not all(isinstance(s, int | float) and math.isfinite(s) for s in steps):
         raise error(f"action_steps must be finite numbers [N], got {steps!r}")
-    if not isinstance(config.stroke_end_terminal, bool):
-        raise error(f"stroke_end_terminal must be a bool, got {config.stroke_end_terminal!r}")
+    for flag in ("stroke_end_terminal", "observe_plan"):
+        if not isinstance(getattr(config, flag), bool):
+            raise error(f"{flag} must be a bool, got {getattr(config, flag)!r}")
     lo, hi = config.target_limits
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise error(
@@ -245,6 +247,9 @@ class ToolEnv(gym.Env[np.ndarray, np.int64], Generic[C]):
         self.action_space = spaces.Discrete(c.n_actions)
         bound = np.array([c.force_bound] * 4 + [c.velocity_bound], dtype=np.float32)
         high = np.tile(bound, HISTORY)
+        if c.observe_plan:  # + the target offsets on F_def (right, left) [N] and the phase
+            span = float(max(abs(v) for v in c.target_limits))
+            high = np.concatenate([high, np.array([span, span, 1.0], np.float32)])
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self._history = np.zeros((HISTORY, N_FEATURES), dtype=np.float32)
         self._offset = np.zeros(2)
@@ -513,7 +518,15 @@ class ToolEnv(gym.Env[np.ndarray, np.int64], Generic[C]):
         return np.clip(x, -bound, bound)
 
     def _state(self) -> np.ndarray:
-        return self._history.reshape(-1).copy()
+        state = self._history.reshape(-1).copy()
+        if not self.config.observe_plan:
+            return state
+        c = self.config
+        span = float(max(abs(v) for v in c.target_limits))
+        plan = np.array(
+            [*np.clip(self._offset, -span, span), self._frame_index / c.n_frames], np.float32
+        )
+        return np.concatenate([state, plan])
 
     # ---------------------------------------------------------------- teaching
     def _run_teaching(self, teacher_force: TeacherForce, seed: int | None = None) -> TeachingRun:

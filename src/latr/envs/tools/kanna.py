@@ -260,6 +260,12 @@ class KannaConfig(base.FrameConfig):
     """Bound of the force features in the observation space [N] (values are clipped)."""
     velocity_bound: float = 2.0
     """Bound of the velocity feature in the observation space [m/s] (values are clipped)."""
+    observe_plan: bool = False
+    """Append to the state what the robot commands itself: each hand's target offset on
+    ``F_def`` [N] (right, left) and the stroke's phase (frame / ``n_frames``), 23 values in all.
+    Not the paper's state (reaction forces and tool speed only, the default); a diagnostic of
+    whether the learner needs a Markov state. While teaching the controller tracks ``F_def``, so
+    the offsets read 0."""
     stroke_end_terminal: bool = True
     """End the episode at the pull's last frame as ``terminated`` (True) or ``truncated``.
 
