@@ -5,9 +5,10 @@ Usage: ``python scripts/kanna_dqn_diagnostic.py VARIANT OUT_DIR`` with VARIANT o
 every 1000 frames instead of 100), ``gamma095`` (the paper's pendulum gamma 0.95 instead of
 0.99), ``observe_plan`` (the state also holds the press targets and the pull's phase,
 ``KannaConfig.observe_plan``) or ``truncated`` (the pull's end truncates instead of terminating,
-as before ``KannaConfig.stroke_end_terminal``). One seed (0), 400 episodes, no teaching: a diagnostic of the learner, not a reproduction
-(about 7 minutes). ``docs/results/kanna/diagnostic/`` holds the episode logs and summaries of the
-first two, quoted in ``docs/results/kanna/README.md``.
+as before ``KannaConfig.stroke_end_terminal``). One seed (0), 400 episodes, no teaching: a
+diagnostic of the learner, not a reproduction (about 7 minutes). The logs and summaries quoted
+in ``docs/results/kanna/README.md`` are in ``docs/results/kanna/diagnostic/`` (pulls that end
+terminated) and ``docs/results/kanna/before_terminal/diagnostic/`` (truncated).
 """
 
 import sys

@@ -150,6 +150,10 @@ class ToolEnvConfig(Protocol):
     @property
     def velocity_bound(self) -> float: ...  # noqa: D102
     @property
+    def stroke_end_terminal(self) -> bool: ...  # noqa: D102
+    @property
+    def observe_plan(self) -> bool: ...  # noqa: D102
+    @property
     def frame_dt(self) -> float: ...  # noqa: D102
     @property
     def n_actions(self) -> int: ...  # noqa: D102
@@ -160,8 +164,6 @@ class FrameConfig:
 
     sim: SimConfig
     action_steps: tuple[float, ...]
-    stroke_end_terminal: bool
-    observe_plan: bool
 
     @property
     def frame_dt(self) -> float:
