@@ -1,6 +1,7 @@
 """The fast backend: a batch of runs equals the runs made one at a time, and it is DQN/LATR."""
 
 import math
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -109,3 +110,34 @@ def test_hand_written_gradients_equal_autograd(activation):
     got = huber_grads(params, obs, actions, backup, activation)
     for g, e in zip(got, expected, strict=True):
         np.testing.assert_allclose(g.numpy(), e.numpy(), rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("double", [False, True])
+def test_the_target_is_dqns_or_double_dqns(double, monkeypatch):
+    """DQN backs up max_a Q_target(s', a); Double DQN Q_target(s', argmax_a Q_online(s', a))."""
+    import latr.learners.fast as fast
+
+    params = replace(SMALL, double=double, gamma=0.9)
+    batch = FastDQN(_make_env, [RunSpec(0), RunSpec(1)], params, 5000, torch.float64)
+    gen = torch.Generator().manual_seed(0)
+    batch.target = [
+        t + 0.3 * torch.randn(t.shape, generator=gen, dtype=t.dtype) for t in batch.target
+    ]
+    obs, nxt = (torch.randn(2, 16, 4, generator=gen, dtype=torch.float64) for _ in range(2))
+    actions = torch.randint(0, 2, (2, 16), generator=gen)
+    rewards = torch.randn(2, 16, generator=gen, dtype=torch.float64)
+    dones = (torch.rand(2, 16, generator=gen) < 0.3).double()
+    q_target = batch.q_values(batch.target, nxt)
+    q_online = batch.q_values(batch.params, nxt)
+    if double:
+        next_q = q_target.gather(2, q_online.argmax(dim=2, keepdim=True))[..., 0]
+        assert not torch.equal(next_q, q_target.max(dim=2).values)  # the two targets differ here
+    else:
+        next_q = q_target.max(dim=2).values
+    seen = []
+    real = fast.huber_grads
+    monkeypatch.setattr(
+        fast, "huber_grads", lambda p, o, a, b, act: seen.append(b) or real(p, o, a, b, act)
+    )
+    batch._update(np.arange(2), (obs, actions, rewards, nxt, dones))
+    torch.testing.assert_close(seen[0], rewards + (1 - dones) * 0.9 * next_q, rtol=0, atol=1e-12)

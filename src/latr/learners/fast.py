@@ -67,6 +67,9 @@ class DQNParams:
         batch_size: transitions per minibatch.
         learning_starts: frames of uniformly random actions before the first update.
         target_update_interval: frames between target-network copies.
+        double: Double DQN's target (van Hasselt et al., 2016): the online network picks the
+            next action, the target network values it; False: SB3's DQN (the target network's
+            max).
     """
 
     net_arch: tuple[int, ...] = (150, 150)
@@ -77,6 +80,7 @@ class DQNParams:
     batch_size: int = 32
     learning_starts: int = 500
     target_update_interval: int = 100
+    double: bool = False
 
     def __post_init__(self) -> None:
         if self.activation not in ("tanh", "relu"):
@@ -209,7 +213,12 @@ class FastDQN:
         pick = (lambda t: t) if every else (lambda t: t.index_select(0, ix))
         params = [pick(p) for p in self.params]
         with torch.no_grad():
-            next_q = self.q_values([pick(t) for t in self.target], next_obs).max(dim=2).values
+            target_q = self.q_values([pick(t) for t in self.target], next_obs)
+            if self.dqn.double:
+                chosen = self.q_values(params, next_obs).argmax(dim=2, keepdim=True)
+                next_q = target_q.gather(2, chosen)[..., 0]
+            else:
+                next_q = target_q.max(dim=2).values
             backup = rewards + (1.0 - dones) * self.dqn.gamma * next_q
             grads = huber_grads(params, obs, actions, backup, self.dqn.activation)
             # clip each run's gradient to a norm of MAX_GRAD_NORM (clip_grad_norm_ per run)

@@ -271,11 +271,10 @@ class KannaConfig(base.FrameConfig):
 
     The paper leaves it open. A pull is one whole task here: the expert's verdict is its only
     reward, the board is unplaned again at the next reset, and nothing this pull does earns
-    anything later. Truncation would make the learner bootstrap from the state after the last
-    frame, which carries no time and looks like the pull's last frames, so the values chain
-    over pulls towards ``reward / (1 - gamma)``: measured with a truncated pull (the
-    ``before_terminal/`` runs of ``docs/results/kanna``), the trained Q-network gave 28-31 for
-    returns of +-1, and learning collapsed."""
+    anything later, so the return of its last frame is the verdict alone. Truncation makes the
+    learner bootstrap from the state after the last frame as if the work went on (the sweep in
+    ``docs/results/kanna/before_terminal`` was made so). Either way, the DQN's values diverge on
+    this task (``docs/results/kanna/README.md``)."""
 
     def __post_init__(self) -> None:
         base.check_config(self, KannaError)
