@@ -423,6 +423,9 @@ def reproduce_kanna(
     ] = None,
     ir: Annotated[float | None, typer.Option(help="override LATR's ir (1.0)")] = None,
     dqn: Annotated[bool, typer.Option(help="include the DQN baseline")] = True,
+    double_dqn: Annotated[
+        bool, typer.Option(help="Double DQN's target for both algorithms (not the paper's DQN)")
+    ] = False,
     backend: ToolBackend = "sb3",
     address: RayAddress = None,
 ) -> None:
@@ -441,6 +444,7 @@ def reproduce_kanna(
             include_dqn=dqn,
             seeds=s.seeds if seeds is None else seeds,
             episodes=s.episodes if episodes is None else episodes,
+            dqn=replace(s.dqn, double=double_dqn),
         )
         reproduce(out, s, workers=workers, cluster=_cluster(backend, address))
     except (FileNotFoundError, ValueError) as err:

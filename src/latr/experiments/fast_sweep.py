@@ -63,6 +63,7 @@ def dqn_params(d: DQNSettings) -> Any:
         batch_size=d.batch_size,
         learning_starts=d.learning_starts,
         target_update_interval=d.target_update_interval,
+        double=d.double,
     )
 
 

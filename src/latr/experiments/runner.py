@@ -71,6 +71,7 @@ ACTIVATIONS: dict[str, type[torch.nn.Module]] = {"tanh": torch.nn.Tanh, "relu": 
 
 ACTION_SPACES: dict[str, type[spaces.Space[Any]]] = {
     "dqn": spaces.Discrete,
+    "double_dqn": spaces.Discrete,
     "qrdqn": spaces.Discrete,
     "ddpg": spaces.Box,
     "sac": spaces.Box,
@@ -96,6 +97,9 @@ class DQNSettings:
         target_update_interval: frames between target-network copies (not in the paper).
         train_freq: frames between updates; 1 = every frame, as Algorithm 1 line 14.
         gradient_steps: updates per training call.
+        double: Double DQN's target (:class:`latr.learners.double_dqn.DoubleDQN`; not the
+            paper's, which used DQN): the online network picks the next action, the target
+            network values it.
     """
 
     net_arch: tuple[int, ...] = (150, 150)
@@ -109,8 +113,11 @@ class DQNSettings:
     target_update_interval: int = 100
     train_freq: int = 1
     gradient_steps: int = 1
+    double: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.double, bool):
+            raise LATRError(f"double must be a bool, got {self.double!r}")
         if self.activation not in ACTIVATIONS:
             raise LATRError(f"activation {self.activation!r} unknown; valid: {sorted(ACTIVATIONS)}")
         if not 0.0 < self.gamma <= 1.0:
@@ -276,12 +283,13 @@ def check_algorithm(algorithm: str, action_space: spaces.Space[Any], env_id: str
 def build_model(spec: TrainSpec, env: gym.Env, teacher: Teacher | None) -> OffPolicyAlgorithm:
     """The SB3 model of ``spec``: plain, or its LATR version with ``teacher``."""
     check_algorithm(spec.algorithm, env.action_space, spec.env_id)
+    is_dqn = spec.algorithm.lower() == "dqn"
     base = algorithm_class(spec.algorithm)
-    kwargs = (
-        spec.dqn.sb3_kwargs(spec.seed)
-        if spec.algorithm.lower() == "dqn"
-        else {"seed": spec.seed, "verbose": 0}
-    )
+    if is_dqn and spec.dqn.double:
+        from latr.learners.double_dqn import DoubleDQN
+
+        base = DoubleDQN
+    kwargs = spec.dqn.sb3_kwargs(spec.seed) if is_dqn else {"seed": spec.seed, "verbose": 0}
     kwargs.update(spec.algo_kwargs)
     if spec.latr is None:
         if teacher is not None:

@@ -543,7 +543,15 @@ _LATR_CLASSES[DQN] = LATRDQN
 
 
 def _algorithms() -> dict[str, type[OffPolicyAlgorithm]]:
-    algos: dict[str, type[OffPolicyAlgorithm]] = {"dqn": DQN, "ddpg": DDPG, "td3": TD3, "sac": SAC}
+    from latr.learners.double_dqn import DoubleDQN
+
+    algos: dict[str, type[OffPolicyAlgorithm]] = {
+        "dqn": DQN,
+        "double_dqn": DoubleDQN,
+        "ddpg": DDPG,
+        "td3": TD3,
+        "sac": SAC,
+    }
     try:
         from sb3_contrib import QRDQN
 
