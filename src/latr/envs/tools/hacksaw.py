@@ -321,11 +321,8 @@ class HacksawConfig(base.FrameConfig):
     velocity_bound: float = 2.0
     """Bound of the velocity feature in the observation space [m/s] (values are clipped)."""
     observe_plan: bool = False
-    """Append to the state what the robot commands itself: each hand's target offset on
-    ``F_def`` [N] (right, left) and the stroke's phase (frame / ``n_frames``), 23 values in all.
-    Not the paper's state (reaction forces and tool speed only, the default); a diagnostic of
-    whether the learner needs a Markov state. While teaching the controller tracks ``F_def``, so
-    the offsets read 0."""
+    """Also observe the hands' target offsets on ``F_def`` and the phase (a diagnostic, not the
+    paper's state; as :attr:`latr.envs.tools.kanna.KannaConfig.observe_plan`)."""
     stroke_end_terminal: bool = False
     """End the episode at the stroke's last frame as ``terminated`` (True) or ``truncated``
     (False, the default: sawing goes on stroke after stroke until the cut is through, so the
