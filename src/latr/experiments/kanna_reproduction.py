@@ -340,6 +340,8 @@ def plot_fig11(runs: Sweep, settings: KannaSettings, path: Path) -> None:
             continue
         cols = [r for _, r in runs[algo]]
         name = "LATR" if algo == "latr" else "DQN"
+        if settings.dqn.double:
+            name = "LATR over Double DQN" if algo == "latr" else "Double DQN"
         label = f"{name}, {len(cols)} runs"
         if algo == "latr":
             requests = np.mean([np.nansum(r["requested"]) for r in cols])
