@@ -105,3 +105,19 @@ def test_bad_settings_and_options_are_refused(tmp_path) -> None:
         KannaSettings(first_seed=-1)
     res = CliRunner().invoke(app, ["reproduce", "kanna", "--out", str(tmp_path), "--ir", "-1"])
     assert res.exit_code != 0 and "ir" in res.output
+
+
+def test_double_dqn_is_chosen_from_the_command_line(tmp_path, monkeypatch) -> None:
+    import latr.experiments.kanna_reproduction as kanna
+
+    chosen = []
+
+    def fake(out, settings, **kwargs):
+        chosen.append(settings)
+        (out / "summary.md").write_text("summary")
+
+    monkeypatch.setattr(kanna, "reproduce", fake)
+    for flag, double in (("--double-dqn", True), ("--no-double-dqn", False)):
+        res = CliRunner().invoke(app, ["reproduce", "kanna", "--out", str(tmp_path), flag])
+        assert res.exit_code == 0, res.output
+        assert chosen[-1].dqn.double is double and chosen[-1].dqn.gamma == 0.99
