@@ -189,6 +189,9 @@ def test_settings_round_trip_and_a_corrupt_file_refuses_a_resume(tmp_path, tiny)
     assert settings_from_dict(json.loads(json.dumps(tiny.to_dict()))) == tiny
     path = _settings_file(tmp_path, lambda d: None)
     assert load_settings(tmp_path) == PendulumSettings()
+    _settings_file(tmp_path, lambda d: d.update(backend="fast"))  # a fast sweep's, for its results
+    assert load_settings(tmp_path) == PendulumSettings()
+    path = _settings_file(tmp_path, lambda d: None)
     path.write_text("{oops")
     with pytest.raises(ValueError, match=r"settings.json is not valid JSON"):
         reproduce(tmp_path, tiny, workers=1, show_progress=False)

@@ -116,6 +116,7 @@ def settings_from_dict(d: dict[str, Any]) -> PendulumSettings:
     d = dict(d)
     d.pop("teacher_sha256", None)
     d.pop("warmup_actions", None)
+    d.pop("backend", None)  # who trained the runs (a fast sweep's "fast"), not a setting
     # written before the option existed: demonstration updates waited for learning_starts
     d.setdefault("demo_updates_in_warmup", False)
     latr, missing = read_latr_entries(
