@@ -53,10 +53,12 @@ class TeachingRun(NamedTuple):
     """One episode played with the controller on ``F_def`` and a teacher's push (paper IV-B-2).
 
     Attributes:
-        states: the learner's states ``s_0 .. s_T``, ``float32 [T + 1, 20]``.
+        states: the learner's states ``s_0 .. s_T``, ``float32 [T + 1, 20]`` (23 with
+            ``observe_plan``).
         rewards: ``r_t`` per frame ``[T]`` (frames judged expert-like).
-        terminated: the robot fell after frame ``t`` ``[T]``.
-        truncated: frame ``t`` was the stroke's last ``[T]``.
+        terminated: the robot fell after frame ``t``, or frame ``t`` ended the stroke where
+            ``stroke_end_terminal`` ``[T]``.
+        truncated: frame ``t`` was the stroke's last, where not ``stroke_end_terminal`` ``[T]``.
         teacher_forces: the teacher's force on each forearm (right, left), world ``[T, 2, 3]`` [N].
         infos: the environment's ``info`` of each frame.
     """
@@ -301,7 +303,7 @@ class ToolEnv(gym.Env[np.ndarray, np.int64], Generic[C]):
     # ---------------------------------------------------------------- properties
     @property
     def max_episode_steps(self) -> int:
-        """Frames after which the environment truncates an episode itself."""
+        """Frames after which the environment ends an episode itself."""
         return self.config.n_frames
 
     @property

@@ -333,8 +333,9 @@ class KannaEnv(base.ToolEnv[KannaConfig]):
 
     ## Episode End
     1. Termination: the robot falls; the stroke has failed (``reward_failure``).
-    2. Truncation: frame ``n_frames`` (60), the pull's end. The environment counts its own
-       frames (no ``TimeLimit``).
+    2. Frame ``n_frames`` (60), the pull's end: a termination (``stroke_end_terminal``, the
+       default: the verdict is all the pull returns), or a truncation where that is False.
+       The environment counts its own frames (no ``TimeLimit``).
 
     ## Info
     Every frame: ``frame``, ``target`` (press target per hand [N]), ``clamped``, ``chip`` (mean
