@@ -79,7 +79,7 @@ def test_train_plain(tmp_path):
         (["--ir", "abc"], "--ir must be a number"),
         (["--k", "0"], "window k must be an integer >= 1"),
         (["--m", "0"], "interval m must be an integer >= 1"),
-        (["--algo", "ppo"], "valid: ddpg, dqn, qrdqn, sac, td3"),
+        (["--algo", "ppo"], "valid: ddpg, double_dqn, dqn, qrdqn, sac, td3"),
         (["--teacher", "magic"], "valid: expert | recorded:PATH"),
         (["--rule", "ratio"], "valid rules: paper, sign_aware"),
     ],
@@ -96,9 +96,9 @@ def test_train_bad_input(tmp_path, args, message):
         (
             ["--algo", "td3"],
             "algorithm 'td3' needs a Box action space, latr/SparseCartPole-v0 has Discrete(2); "
-            "valid for it: dqn, qrdqn",
+            "valid for it: double_dqn, dqn, qrdqn",
         ),
-        (["--algo", "sac", "--ir", "none"], "valid for it: dqn, qrdqn"),
+        (["--algo", "sac", "--ir", "none"], "valid for it: double_dqn, dqn, qrdqn"),
         (
             ["--algo", "qrdqn", "--env", "Pendulum-v1", "--ir", "none"],
             "needs a Discrete action space, Pendulum-v1 has Box(-2.0, 2.0, (1,), float32); "

@@ -150,7 +150,7 @@ def test_bad_config_and_algorithm():
         LATRConfig(window=0)
     with pytest.raises(ValueError, match="interval"):
         LATRConfig(interval=0)
-    with pytest.raises(LATRError, match="valid: ddpg, dqn, qrdqn, sac, td3"):
+    with pytest.raises(LATRError, match="valid: ddpg, double_dqn, dqn, qrdqn, sac, td3"):
         algorithm_class("ppo")
 
 

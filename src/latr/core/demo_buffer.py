@@ -85,6 +85,7 @@ class DemonstrationBuffer:
         self.labelled = False
         self.n_demonstrations = 0
         self.clipped_fraction = 0.0  # of the last relabelling (Box actions)
+        self.version = 0  # counts the changes of the stored rows (for copies of them)
 
     def __len__(self) -> int:
         return self.capacity if self.full else self.pos
@@ -120,6 +121,7 @@ class DemonstrationBuffer:
         self.full = self.full or self.pos + written >= self.capacity
         self.pos = (self.pos + written) % self.capacity
         self.labelled = False  # new rows carry no estimate yet
+        self.version += 1
         self.n_demonstrations += 1
         return written
 
@@ -132,6 +134,7 @@ class DemonstrationBuffer:
         self.actions[:n] = np.reshape(est.actions, (n, *self.action_shape))
         self.clipped_fraction = float(np.mean(est.clipped))
         self.labelled = True
+        self.version += 1
 
     def label_with_hidden(self) -> None:
         """An ablation of Algorithm 4: label every stored transition with the teacher's true action.
@@ -154,6 +157,7 @@ class DemonstrationBuffer:
         self.actions[:n] = self.hidden_actions[:n]
         self.clipped_fraction = 0.0
         self.labelled = True
+        self.version += 1
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> DemoTransitions:
         """Uniform minibatch of stored transitions (with replacement, as the replay buffer)."""

@@ -177,8 +177,9 @@ class FastDQN:
         ]
         self.episodes: list[list[EpisodeRecord]] = [[] for _ in runs]
         self.updates = np.zeros(R, np.int64)  # gradient updates made, replay and demonstration
-        # each run's labelled D_demo, copied after every change (at an episode's end), so that
-        # one gather draws every mover's minibatch; rows grow as the largest buffer does
+        # each run's D_demo, copied when its version changed (a teaching, a relabelling), so
+        # that one gather draws every mover's minibatch; rows grow as the largest buffer does
+        self._demo_seen: list[tuple[int, int] | None] = [None] * R
         self._demo = {
             k: np.zeros((R, 0, *shape), np.float32)
             for k, shape in (
@@ -275,7 +276,10 @@ class FastDQN:
         for r in idx:
             loop = self.loops[r]
             assert loop is not None
-            draws.append(loop.rng.integers(0, len(loop.demo_buffer), size=B))
+            buf = loop.demo_buffer
+            if self._demo_seen[r] != (id(buf), buf.version):
+                self._copy_demo(r)
+            draws.append(loop.rng.integers(0, len(buf), size=B))
         rows = np.stack(draws)
         runs = idx[:, None]
         d = self._demo
@@ -288,11 +292,12 @@ class FastDQN:
         )
 
     def _copy_demo(self, r: int) -> None:
-        """Copy run r's D_demo (labelled, or as it is) into the batch's arrays."""
+        """Copy run r's D_demo into the batch's arrays (its rows as its methods left them)."""
         loop = self.loops[r]
         if loop is None:
             return
         buf = loop.demo_buffer
+        self._demo_seen[r] = (id(buf), buf.version)
         n = len(buf)
         if n == 0:
             return
@@ -341,7 +346,6 @@ class FastDQN:
                 loop.last_episode = len(self.episodes[r]) + n_episodes
                 if not loop.started:
                     loop.start_episode(self.learners[r])  # lines 4-8 of the first episode
-                self._copy_demo(r)
         while True:
             active = np.flatnonzero(np.array([len(e) for e in self.episodes]) < goal)
             if not len(active):
@@ -429,7 +433,6 @@ class FastDQN:
             if loop is not None:
                 rec = loop.flush(self.learners[r], int(self.timesteps[r]))
                 assert rec is not None
-                self._copy_demo(r)  # relabelled, maybe taught
             else:
                 success = info.get("is_success")
                 rec = EpisodeRecord(
