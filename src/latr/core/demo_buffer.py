@@ -161,11 +161,15 @@ class DemonstrationBuffer:
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> DemoTransitions:
         """Uniform minibatch of stored transitions (with replacement, as the replay buffer)."""
+        return self.get(self.sample_rows(batch_size, rng))
+
+    def sample_rows(self, batch_size: int, rng: np.random.Generator) -> np.ndarray:
+        """The rows :meth:`sample` draws: uniform, with replacement, from ``rng``."""
         if not self.labelled:
             raise RuntimeError(
                 "the demonstration buffer has not been labelled by the estimator yet"
             )
-        return self.get(rng.integers(0, len(self), size=batch_size))
+        return rng.integers(0, len(self), size=batch_size)
 
     def get(self, idx: np.ndarray) -> DemoTransitions:
         """Transitions at rows ``idx``."""

@@ -179,17 +179,14 @@ class FastDQN:
         self.updates = np.zeros(R, np.int64)  # gradient updates made, replay and demonstration
         # each run's D_demo, copied when its version changed (a teaching, a relabelling), so
         # that one gather draws every mover's minibatch; rows grow as the largest buffer does
-        self._demo_seen: list[tuple[int, int] | None] = [None] * R
-        self._demo = {
-            k: np.zeros((R, 0, *shape), np.float32)
-            for k, shape in (
-                ("obs", (self.obs_dim,)),
-                ("next", (self.obs_dim,)),
-                ("r", ()),
-                ("t", ()),
-            )
+        self._demo_seen: list[tuple[Any, int] | None] = [None] * R  # (buffer, its version)
+        self._demo: dict[str, np.ndarray] = {
+            "obs": np.zeros((R, 0, self.obs_dim), np.float32),
+            "act": np.zeros((R, 0), np.int64),
+            "r": np.zeros((R, 0), np.float32),
+            "next": np.zeros((R, 0, self.obs_dim), np.float32),
+            "t": np.zeros((R, 0), np.float32),
         }
-        self._demo_act = np.zeros((R, 0), np.int64)
         self._obs = np.zeros((R, self.obs_dim), np.float32)
         self._needs_reset = np.ones(R, bool)
         self._ep_return = np.zeros(R)
@@ -268,28 +265,23 @@ class FastDQN:
     def _demo_batch(self, idx: np.ndarray) -> tuple[torch.Tensor, ...]:
         """A minibatch per run of ``idx`` from its D_demo, drawn with LATR's generator.
 
-        The draw is :meth:`LATRLoop.sample_demo`'s (``rng.integers(0, len(D_demo), B)``); the
-        rows come from the copies :meth:`_copy_demo` keeps.
+        The rows are :meth:`LATRLoop.sample_demo`'s draw
+        (:meth:`~latr.core.demo_buffer.DemonstrationBuffer.sample_rows`); their contents come
+        from the copies :meth:`_copy_demo` keeps.
         """
         B = self.dqn.batch_size
         draws = []
         for r in idx:
             loop = self.loops[r]
             assert loop is not None
-            buf = loop.demo_buffer
-            if self._demo_seen[r] != (id(buf), buf.version):
+            buf, seen = loop.demo_buffer, self._demo_seen[r]
+            if seen is None or seen[0] is not buf or seen[1] != buf.version:
                 self._copy_demo(r)
-            draws.append(loop.rng.integers(0, len(buf), size=B))
+            draws.append(buf.sample_rows(B, loop.rng))
         rows = np.stack(draws)
         runs = idx[:, None]
         d = self._demo
-        return self._tensors(
-            d["obs"][runs, rows],
-            self._demo_act[runs, rows],
-            d["r"][runs, rows],
-            d["next"][runs, rows],
-            d["t"][runs, rows],
-        )
+        return self._tensors(*(d[k][runs, rows] for k in ("obs", "act", "r", "next", "t")))
 
     def _copy_demo(self, r: int) -> None:
         """Copy run r's D_demo into the batch's arrays (its rows as its methods left them)."""
@@ -297,25 +289,20 @@ class FastDQN:
         if loop is None:
             return
         buf = loop.demo_buffer
-        self._demo_seen[r] = (id(buf), buf.version)
+        self._demo_seen[r] = (buf, buf.version)
         n = len(buf)
-        if n == 0:
-            return
-        if n > self._demo_act.shape[1]:  # grow every run's rows (doubling)
-            cap = max(n, 2 * self._demo_act.shape[1])
-            for k, a in self._demo.items():
+        d = self._demo
+        if n > d["act"].shape[1]:  # grow every run's rows (doubling)
+            cap = max(n, 2 * d["act"].shape[1])
+            for k, a in d.items():
                 grown = np.zeros((a.shape[0], cap, *a.shape[2:]), a.dtype)
                 grown[:, : a.shape[1]] = a
-                self._demo[k] = grown
-            act = np.zeros((self.n_runs, cap), np.int64)
-            act[:, : self._demo_act.shape[1]] = self._demo_act
-            self._demo_act = act
-        d = self._demo
+                d[k] = grown
         d["obs"][r, :n] = buf.observations[:n].reshape(n, self.obs_dim)
-        d["next"][r, :n] = buf.next_observations[:n].reshape(n, self.obs_dim)
+        d["act"][r, :n] = buf.actions[:n].reshape(n)
         d["r"][r, :n] = buf.rewards[:n]
+        d["next"][r, :n] = buf.next_observations[:n].reshape(n, self.obs_dim)
         d["t"][r, :n] = buf.terminated[:n]
-        self._demo_act[r, :n] = buf.actions[:n].reshape(n)
 
     def _tensors(self, *arrays: np.ndarray) -> tuple[torch.Tensor, ...]:
         obs, act, rew, nxt, term = arrays

@@ -251,8 +251,10 @@ class ToolEnv(gym.Env[np.ndarray, np.int64], Generic[C]):
         self.action_space = spaces.Discrete(c.n_actions)
         bound = np.array([c.force_bound] * 4 + [c.velocity_bound], dtype=np.float32)
         high = np.tile(bound, HISTORY)
-        if c.observe_plan:  # + the target offsets on F_def (right, left) [N] and the phase
-            span = float(max(abs(v) for v in c.target_limits))
+        # with observe_plan: + the target offsets on F_def (right, left) [N] and the phase
+        self._plan_span = float(max(abs(v) for v in c.target_limits))
+        if c.observe_plan:
+            span = self._plan_span
             high = np.concatenate([high, np.array([span, span, 1.0], np.float32)])
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self._history = np.zeros((HISTORY, N_FEATURES), dtype=np.float32)
@@ -525,10 +527,10 @@ class ToolEnv(gym.Env[np.ndarray, np.int64], Generic[C]):
         state = self._history.reshape(-1).copy()
         if not self.config.observe_plan:
             return state
-        c = self.config
-        span = float(max(abs(v) for v in c.target_limits))
+        span = self._plan_span
         plan = np.array(
-            [*np.clip(self._offset, -span, span), self._frame_index / c.n_frames], np.float32
+            [*np.clip(self._offset, -span, span), self._frame_index / self.config.n_frames],
+            np.float32,
         )
         return np.concatenate([state, plan])
 
