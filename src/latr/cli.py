@@ -426,6 +426,12 @@ def reproduce_kanna(
     double_dqn: Annotated[
         bool, typer.Option(help="Double DQN's target for both algorithms (not the paper's DQN)")
     ] = False,
+    observe_plan: Annotated[
+        bool,
+        typer.Option(
+            help="the press targets and the pull's phase in the state (not the paper's state)"
+        ),
+    ] = False,
     backend: ToolBackend = "sb3",
     address: RayAddress = None,
 ) -> None:
@@ -445,6 +451,7 @@ def reproduce_kanna(
             seeds=s.seeds if seeds is None else seeds,
             episodes=s.episodes if episodes is None else episodes,
             dqn=replace(s.dqn, double=double_dqn),
+            env=replace(s.env, observe_plan=observe_plan),
         )
         reproduce(out, s, workers=workers, cluster=_cluster(backend, address))
     except (FileNotFoundError, ValueError) as err:

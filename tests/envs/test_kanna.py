@@ -262,3 +262,16 @@ def test_observe_plan_appends_the_target_offsets_and_the_phase() -> None:
     np.testing.assert_array_equal(
         plain, KannaEnv(KannaConfig(n_frames=4, observe_plan=True)).reset(seed=0)[0][:20]
     )
+
+
+def test_observe_plan_while_teaching_reads_the_measured_press_less_f_def() -> None:
+    env = KannaEnv(KannaConfig(n_frames=12, observe_plan=True))
+    down = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -80.0]])
+    free = env.run_teaching(lambda k, s: 0.0 * down, seed=0)
+    pushed = env.run_teaching(lambda k, s: down, seed=0)
+    np.testing.assert_array_equal(pushed.states[0, 20:], [0.0, 0.0, 0.0])
+    # the newest frame's press (features 16 and 18) less F_def's press, per hand
+    fdef = pushed.states[1:, [16, 18]] - pushed.states[1:, 20:22]
+    np.testing.assert_allclose(fdef, free.states[1:, [16, 18]] - free.states[1:, 20:22], atol=1e-4)
+    assert pushed.states[-1, 21] > free.states[-1, 21] + 5.0  # the person's press shows
+    np.testing.assert_allclose(pushed.states[1:, 22], np.arange(1, 13) / 12, rtol=1e-6)

@@ -107,7 +107,7 @@ def test_bad_settings_and_options_are_refused(tmp_path) -> None:
     assert res.exit_code != 0 and "ir" in res.output
 
 
-def test_double_dqn_is_chosen_from_the_command_line(tmp_path, monkeypatch) -> None:
+def test_double_dqn_and_the_plan_are_chosen_from_the_command_line(tmp_path, monkeypatch) -> None:
     import latr.experiments.kanna_reproduction as kanna
 
     chosen = []
@@ -121,3 +121,7 @@ def test_double_dqn_is_chosen_from_the_command_line(tmp_path, monkeypatch) -> No
         res = CliRunner().invoke(app, ["reproduce", "kanna", "--out", str(tmp_path), flag])
         assert res.exit_code == 0, res.output
         assert chosen[-1].dqn.double is double and chosen[-1].dqn.gamma == 0.99
+        assert chosen[-1].env.observe_plan is False
+    res = CliRunner().invoke(app, ["reproduce", "kanna", "--out", str(tmp_path), "--observe-plan"])
+    assert res.exit_code == 0, res.output
+    assert chosen[-1].env.observe_plan is True and chosen[-1].dqn.double is False

@@ -259,6 +259,7 @@ class ToolEnv(gym.Env[np.ndarray, np.int64], Generic[C]):
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self._history = np.zeros((HISTORY, N_FEATURES), dtype=np.float32)
         self._offset = np.zeros(2)
+        self._taught_offset = np.zeros(2)
         self._over = True
         self._frame_index = 0
         self._cost = dict.fromkeys(("physics_control", *self.COST_PARTS), 0.0)
@@ -387,6 +388,7 @@ class ToolEnv(gym.Env[np.ndarray, np.int64], Generic[C]):
     def _begin(self, obs: FrameObservation) -> np.ndarray:
         """Targets at ``F_def``, frame 0, the first state (``obs``'s features four times)."""
         self._offset = np.zeros(2)
+        self._taught_offset = np.zeros(2)
         self._frame_index = 0
         self._history[:] = self._features(obs)
         self._over = False
@@ -493,6 +495,11 @@ class ToolEnv(gym.Env[np.ndarray, np.int64], Generic[C]):
         self._frame_index += 1
         self._history = np.roll(self._history, -1, axis=0)
         self._history[-1] = self._features(obs)
+        if self._teaching:
+            # the controller tracks F_def: the state's offsets (observe_plan) read the measured
+            # deviation from it, the offset the learner would have commanded for that press
+            fdef = self._fdef_tool(float(self.sim.data.time))[:, self._component]
+            self._taught_offset = obs.hand_force[:, self._component] - fdef
         end = self._frame_index >= self.config.n_frames
         terminated = fell or (end and self.config.stroke_end_terminal)
         truncated = end and not terminated
@@ -528,8 +535,9 @@ class ToolEnv(gym.Env[np.ndarray, np.int64], Generic[C]):
         if not self.config.observe_plan:
             return state
         span = self._plan_span
+        offset = self._taught_offset if self._teaching else self._offset
         plan = np.array(
-            [*np.clip(self._offset, -span, span), self._frame_index / self.config.n_frames],
+            [*np.clip(offset, -span, span), self._frame_index / self.config.n_frames],
             np.float32,
         )
         return np.concatenate([state, plan])

@@ -265,7 +265,8 @@ class KannaConfig(base.FrameConfig):
     ``F_def`` [N] (right, left) and the stroke's phase (frame / ``n_frames``), 23 values in all.
     Not the paper's state (reaction forces and tool speed only, the default); a diagnostic of
     whether the learner needs a Markov state. While teaching the controller tracks ``F_def``, so
-    the offsets read 0."""
+    the offsets read each hand's measured press less ``F_def``'s: the offset the learner would
+    have commanded for the press the person made."""
     stroke_end_terminal: bool = True
     """End the episode at the pull's last frame as ``terminated`` (True) or ``truncated``.
 
