@@ -99,3 +99,23 @@ def test_the_command_reports_a_missing_skill(tmp_path) -> None:
     args = ["bookshelf", "--out", str(tmp_path / "b"), "--bars", "0"]
     result = CliRunner().invoke(app, [*args, "--kanna-skill", str(tmp_path / "x.zip")])
     assert result.exit_code == 2 and "no kanna skill" in result.output
+
+
+def test_a_skill_trained_with_the_plan_in_its_state_gets_it(tmp_path) -> None:
+    from stable_baselines3 import DQN
+
+    from latr.envs.tools.kanna import KannaConfig, KannaEnv
+    from latr.experiments.bookshelf import load_skill, skill_observes_plan
+    from latr.learners.serialization import sb3_zip_bytes
+
+    assert not skill_observes_plan("kanna", None) and not skill_observes_plan("hacksaw", None)
+    env = KannaEnv(KannaConfig(n_frames=4, observe_plan=True))
+    model = DQN("MlpPolicy", env, seed=0)
+    (tmp_path / "plan.zip").write_bytes(sb3_zip_bytes(model))  # as latr saves an agent
+    assert skill_observes_plan("kanna", tmp_path / "plan.zip")
+    model.save(tmp_path / "sb3.zip")  # SB3's own archive does not tell: the paper's state
+    assert not skill_observes_plan("kanna", tmp_path / "sb3.zip")
+    obs, _ = env.reset(seed=0)
+    assert 0 <= load_skill("kanna", tmp_path / "plan.zip", env)(obs) < 25
+    with pytest.raises(BookshelfError, match="cannot be used"):
+        load_skill("kanna", tmp_path / "plan.zip", KannaEnv(KannaConfig(n_frames=4)))

@@ -209,13 +209,8 @@ def skill_provenance() -> dict[str, Any]:
     return json.loads(file.read_text()) if file.is_file() else {}
 
 
-def load_skill(tool: str, path: str | Path | None, env: Any) -> Skill:
-    """The greedy policy of a saved agent, checked against ``env``'s spaces.
-
-    Raises:
-        BookshelfError: the file is missing or not a model for this environment; the message
-            says how to make one.
-    """
+def _load_model(tool: str, path: str | Path | None, env: Any | None) -> Any:
+    """The saved agent of a skill (checked against ``env``'s spaces unless None)."""
     from latr.learners.sb3 import LATRError, load_model_file
 
     file = package_skill(tool) if path is None else Path(path)
@@ -228,9 +223,35 @@ def load_skill(tool: str, path: str | Path | None, env: Any) -> Skill:
     if not file.is_file():
         raise BookshelfError(f"no {tool} skill at {file}; {hint}")
     try:
-        model = load_model_file(file, env=env, device="cpu")
+        return load_model_file(file, env=env, device="cpu")
     except (LATRError, ValueError, KeyError) as err:
         raise BookshelfError(f"the {tool} skill {file} cannot be used: {err}; {hint}") from err
+
+
+def skill_observes_plan(tool: str, path: str | Path | None) -> bool:
+    """Whether a skill was trained with the plan in its state (``observe_plan``).
+
+    Told by the size of its state: the paper's 20 values, or 23 with the plan's. A file that
+    does not say (an archive of SB3's own ``save``, whose spaces are pickles) is taken for the
+    paper's state; :func:`load_skill` then checks it against the environment.
+    """
+    from latr.envs.tools.base import HISTORY, N_FEATURES
+
+    try:
+        shape = _load_model(tool, path, None).observation_space.shape
+    except BookshelfError:
+        return False
+    return bool(shape) and int(shape[0]) == HISTORY * N_FEATURES + 3
+
+
+def load_skill(tool: str, path: str | Path | None, env: Any) -> Skill:
+    """The greedy policy of a saved agent, checked against ``env``'s spaces.
+
+    Raises:
+        BookshelfError: the file is missing or not a model for this environment; the message
+            says how to make one.
+    """
+    model = _load_model(tool, path, env)
 
     def act(obs: np.ndarray) -> int:
         action, _ = model.predict(obs, deterministic=True)
@@ -396,7 +417,9 @@ def _plane_once(
     base = PlanerConfig()
     center = tuple(float(c + o) for c, o in zip(base.board_center, job.offset, strict=True))
     planer = replace(base, board_center=center, fit_scene=True)  # type: ignore[arg-type]
-    config = KannaConfig(planer=planer, keep_board=True)
+    config = KannaConfig(
+        planer=planer, keep_board=True, observe_plan=skill_observes_plan("kanna", skill_path)
+    )
     top0 = planer.board_top
     try:
         plan = stroke_plan(config.stroke, config.sim.scene, top0, job.offset[:2])
@@ -510,7 +533,11 @@ def _cut_once(
 
     saw = bar_saw_config(job)
     config = HacksawConfig(
-        saw=saw, keep_kerf=True, fresh_cut_depth=2 * job.section, reward="oracle"
+        saw=saw,
+        keep_kerf=True,
+        fresh_cut_depth=2 * job.section,
+        reward="oracle",
+        observe_plan=skill_observes_plan("hacksaw", skill_path),
     )
     rng = np.random.default_rng(seed)
     placement = job.angle + float(rng.normal(0.0, job.placement_sd))
