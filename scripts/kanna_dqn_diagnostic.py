@@ -1,13 +1,15 @@
-"""DQN on the kanna with one setting changed: does the collapse of Fig. 11 depend on it?
+"""DQN on the kanna with settings changed: does the collapse of Fig. 11 depend on them?
 
-Usage: ``python scripts/kanna_dqn_diagnostic.py VARIANT OUT_DIR`` with VARIANT one of
-``lr1e-4`` (Adam's learning rate 1e-4 instead of 1e-3), ``target1000`` (target network copied
-every 1000 frames instead of 100), ``gamma095`` (the paper's pendulum gamma 0.95 instead of
-0.99), ``observe_plan`` (the state also holds the press targets and the pull's phase,
-``KannaConfig.observe_plan``) or ``truncated`` (the pull's end truncates instead of terminating,
-as before ``KannaConfig.stroke_end_terminal``). One seed (0), 400 episodes, no teaching: a
-diagnostic of the learner, not a reproduction (about 7 minutes). The logs and summaries quoted
-in ``docs/results/kanna/README.md`` are in ``docs/results/kanna/diagnostic/`` (pulls that end
+Usage: ``python scripts/kanna_dqn_diagnostic.py VARIANT OUT_DIR [SEED]`` with VARIANT one or more
+changes joined with ``+``: ``lr1e-4`` (Adam's learning rate 1e-4 instead of 1e-3),
+``target1000`` (target network copied every 1000 frames instead of 100), ``gamma095`` (the
+paper's pendulum gamma 0.95 instead of 0.99), ``double`` (Double DQN's target), ``nstep<N>``
+(N-step returns, ``DQNSettings.n_steps``), ``plan`` or ``observe_plan`` (the state also holds
+the press targets and the pull's phase, ``KannaConfig.observe_plan``) or ``truncated`` (the
+pull's end truncates instead of terminating, as before ``KannaConfig.stroke_end_terminal``);
+e.g. ``double+nstep20``. One seed (default 0), 400 episodes, no teaching, the SB3 backend: a
+diagnostic of the learner, not a reproduction (3-7 minutes). The logs and summaries quoted in
+``docs/results/kanna/README.md`` are in ``docs/results/kanna/diagnostic/`` (pulls that end
 terminated) and ``docs/results/kanna/before_terminal/diagnostic/`` (truncated).
 """
 
@@ -22,22 +24,30 @@ from latr.experiments.runner import TrainSpec, run_training
 def main() -> None:
     """Train the variant into OUT_DIR."""
     name, out = sys.argv[1], Path(sys.argv[2])
+    seed = int(sys.argv[3]) if len(sys.argv) > 3 else 0
     s = KannaSettings()
-    variants = {
-        "lr1e-4": (replace(s.dqn, learning_rate=1e-4), s.env),
-        "target1000": (replace(s.dqn, target_update_interval=1000), s.env),
-        "gamma095": (replace(s.dqn, gamma=0.95), s.env),
-        "observe_plan": (s.dqn, replace(s.env, observe_plan=True)),
-        "truncated": (s.dqn, replace(s.env, stroke_end_terminal=False)),
+    dqn, env = s.dqn, s.env
+    changes = {
+        "lr1e-4": lambda d, e: (replace(d, learning_rate=1e-4), e),
+        "target1000": lambda d, e: (replace(d, target_update_interval=1000), e),
+        "gamma095": lambda d, e: (replace(d, gamma=0.95), e),
+        "double": lambda d, e: (replace(d, double=True), e),
+        "plan": lambda d, e: (d, replace(e, observe_plan=True)),
+        "observe_plan": lambda d, e: (d, replace(e, observe_plan=True)),
+        "truncated": lambda d, e: (d, replace(e, stroke_end_terminal=False)),
     }
-    if name not in variants:
-        raise SystemExit(f"unknown variant {name!r}; valid: {', '.join(variants)}")
-    dqn, env = variants[name]
+    for change in name.split("+"):
+        if change.startswith("nstep") and change[5:].isdigit():
+            dqn = replace(dqn, n_steps=int(change[5:]))
+        elif change in changes:
+            dqn, env = changes[change](dqn, env)
+        else:
+            raise SystemExit(f"unknown change {change!r}; valid: {', '.join(changes)}, nstep<N>")
     spec = TrainSpec(
         env_id=ENV_ID,
         algorithm="dqn",
         latr=None,
-        seed=0,
+        seed=seed,
         episodes=s.episodes,
         dqn=dqn,
         env_kwargs={"config": env},

@@ -1,7 +1,9 @@
 """Double DQN over SB3: its target, LATR over it, and the settings that choose it."""
 
 import gymnasium as gym
+import pytest
 import torch
+from stable_baselines3.common.buffers import NStepReplayBuffer
 
 import latr.learners.double_dqn as double_dqn
 from conftest import balance, small_dqn_kwargs
@@ -9,12 +11,19 @@ from latr.core.loop import LATRConfig
 from latr.envs import ENV_ID
 from latr.experiments.runner import DQNSettings, TrainSpec, build_model
 from latr.learners.double_dqn import DoubleDQN
-from latr.learners.sb3 import latr_class, learn_episodes
+from latr.learners.sb3 import _DemoSampler, latr_class, learn_episodes
 from latr.teachers.policy import PolicyTeacher
 
 
-def test_the_target_lets_the_online_network_choose_and_the_target_network_value(monkeypatch):
-    model = DoubleDQN("MlpPolicy", gym.make(ENV_ID), **small_dqn_kwargs(target_update_interval=30))
+@pytest.mark.parametrize("n_steps", [1, 4])
+def test_the_target_lets_the_online_network_choose_and_the_target_network_value(
+    monkeypatch, n_steps
+):
+    model = DoubleDQN(
+        "MlpPolicy",
+        gym.make(ENV_ID),
+        **small_dqn_kwargs(target_update_interval=30, n_steps=n_steps),
+    )
     model.learn(300)  # a filled buffer, and a target network some copies behind
     batches, checked = [], []
     sample = model.replay_buffer.sample
@@ -33,7 +42,12 @@ def test_the_target_lets_the_online_network_choose_and_the_target_network_value(
                 model.q_net_target(b.next_observations),
             )
         chosen = target.gather(1, online.argmax(dim=1, keepdim=True))
-        torch.testing.assert_close(backup, b.rewards + (1 - b.dones) * model.gamma * chosen)
+        # n-step rows bootstrap with gamma^k (k <= n: fewer where the episode ended)
+        gamma = model.gamma if n_steps == 1 else b.discounts
+        assert (b.discounts is None) == (n_steps == 1)
+        if n_steps > 1:
+            assert torch.isclose(gamma, torch.tensor(model.gamma**n_steps)).any()
+        torch.testing.assert_close(backup, b.rewards + (1 - b.dones) * gamma * chosen)
         checked.append(not torch.equal(chosen, target.max(dim=1, keepdim=True).values))
         return real_loss(q, backup)
 
@@ -60,3 +74,39 @@ def test_latr_extends_it_and_the_settings_choose_it():
         env_id=ENV_ID, algorithm="dqn", latr=None, seed=0, episodes=1, dqn=DQNSettings()
     )
     assert type(build_model(spec, gym.make(ENV_ID), None)).__name__ == "DQN"
+
+
+def test_n_step_returns_for_the_replay_and_one_step_updates_from_d_demo(monkeypatch):
+    from latr.experiments.fast_sweep import dqn_params
+    from latr.learners.errors import LATRError
+
+    settings = DQNSettings(n_steps=5, learning_starts=0)
+    spec = TrainSpec(env_id=ENV_ID, algorithm="dqn", latr=None, seed=0, episodes=1, dqn=settings)
+    model = build_model(spec, gym.make(ENV_ID), None)
+    assert model.n_steps == 5 and isinstance(model.replay_buffer, NStepReplayBuffer)
+    with pytest.raises(LATRError, match="n_steps must be an int >= 1"):
+        DQNSettings(n_steps=0)
+    with pytest.raises(LATRError, match="one-step updates"):
+        dqn_params(settings)
+
+    teacher = PolicyTeacher(balance, ENV_ID, seed=0, success_only=False)
+    config = LATRConfig(window=1, interval=2, improve_threshold=float("inf"), n_demo_ini=2)
+    model = latr_class(DoubleDQN)(
+        "MlpPolicy",
+        gym.make(ENV_ID),
+        latr_config=config,
+        teacher=teacher,
+        **small_dqn_kwargs(n_steps=5),
+    )
+    seen = []
+    real_loss = double_dqn.functional.smooth_l1_loss
+
+    def loss(q, backup):
+        seen.append(type(model.replay_buffer).__name__)
+        return real_loss(q, backup)
+
+    monkeypatch.setattr(double_dqn.functional, "smooth_l1_loss", loss)
+    learn_episodes(model, 6)
+    # the D_demo sampler gives no discounts: its single-frame rows bootstrap with gamma
+    assert model.latr.demo_updates > 0 and "_DemoSampler" in seen
+    assert _DemoSampler(model.latr, model.device).sample(4).discounts is None

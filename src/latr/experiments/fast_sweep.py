@@ -48,6 +48,10 @@ def dqn_params(d: DQNSettings) -> Any:
     """
     from latr.learners.fast import DQNParams
 
+    if d.n_steps != 1:
+        raise LATRError(
+            f"the fast backend makes one-step updates, got n_steps={d.n_steps}; use the SB3 backend"
+        )
     if d.train_freq != 1 or d.gradient_steps != 1:
         raise LATRError(
             "the fast backend makes one update per frame (train_freq = gradient_steps = 1), "

@@ -100,6 +100,9 @@ class DQNSettings:
         double: Double DQN's target (:class:`latr.learners.double_dqn.DoubleDQN`; not the
             paper's, which used DQN): the online network picks the next action, the target
             network values it.
+        n_steps: the replay updates' target bootstraps after this many frames (SB3's n-step
+            returns, ``NStepReplayBuffer``); 1: the paper's one-step target. The updates from
+            D_demo stay one-step (its transitions are single frames).
     """
 
     net_arch: tuple[int, ...] = (150, 150)
@@ -114,10 +117,13 @@ class DQNSettings:
     train_freq: int = 1
     gradient_steps: int = 1
     double: bool = False
+    n_steps: int = 1
 
     def __post_init__(self) -> None:
         if not isinstance(self.double, bool):
             raise LATRError(f"double must be a bool, got {self.double!r}")
+        if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) or self.n_steps < 1:
+            raise LATRError(f"n_steps must be an int >= 1, got {self.n_steps!r}")
         if self.activation not in ACTIVATIONS:
             raise LATRError(f"activation {self.activation!r} unknown; valid: {sorted(ACTIVATIONS)}")
         if not 0.0 < self.gamma <= 1.0:
@@ -155,6 +161,7 @@ class DQNSettings:
             "target_update_interval": self.target_update_interval,
             "train_freq": self.train_freq,
             "gradient_steps": self.gradient_steps,
+            "n_steps": self.n_steps,
             "seed": seed,
             "verbose": 0,
         }

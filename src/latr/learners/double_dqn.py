@@ -31,7 +31,9 @@ class DoubleDQN(DQN):
             with torch.no_grad():
                 chosen = self.q_net(batch.next_observations).argmax(dim=1, keepdim=True)
                 next_q = self.q_net_target(batch.next_observations).gather(1, chosen)
-                backup = batch.rewards + (1 - batch.dones) * self.gamma * next_q
+                # n-step replay (SB3's NStepReplayBuffer) gives each row its gamma^k
+                gamma = self.gamma if batch.discounts is None else batch.discounts
+                backup = batch.rewards + (1 - batch.dones) * gamma * next_q
             q = self.q_net(batch.observations).gather(1, batch.actions.long())
             loss = functional.smooth_l1_loss(q, backup)
             losses.append(loss.item())
