@@ -426,6 +426,9 @@ def reproduce_kanna(
     double_dqn: Annotated[
         bool, typer.Option(help="Double DQN's target for both algorithms (not the paper's DQN)")
     ] = False,
+    n_steps: Annotated[
+        int, typer.Option(min=1, help="n-step returns of the replay updates (1: the paper's)")
+    ] = 1,
     observe_plan: Annotated[
         bool,
         typer.Option(
@@ -450,7 +453,7 @@ def reproduce_kanna(
             include_dqn=dqn,
             seeds=s.seeds if seeds is None else seeds,
             episodes=s.episodes if episodes is None else episodes,
-            dqn=replace(s.dqn, double=double_dqn),
+            dqn=replace(s.dqn, double=double_dqn, n_steps=n_steps),
             env=replace(s.env, observe_plan=observe_plan),
         )
         reproduce(out, s, workers=workers, cluster=_cluster(backend, address))

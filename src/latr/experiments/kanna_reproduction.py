@@ -339,9 +339,10 @@ def plot_fig11(runs: Sweep, settings: KannaSettings, path: Path) -> None:
         if algo not in runs:
             continue
         cols = [r for _, r in runs[algo]]
-        name = "LATR" if algo == "latr" else "DQN"
-        if settings.dqn.double:
-            name = "LATR over Double DQN" if algo == "latr" else "Double DQN"
+        learner = "Double DQN" if settings.dqn.double else "DQN"
+        if settings.dqn.n_steps > 1:
+            learner += f" ({settings.dqn.n_steps}-step)"
+        name = learner if algo != "latr" else "LATR" if learner == "DQN" else f"LATR over {learner}"
         label = f"{name}, {len(cols)} runs"
         if algo == "latr":
             requests = np.mean([np.nansum(r["requested"]) for r in cols])
