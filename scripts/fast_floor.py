@@ -22,6 +22,7 @@ import itertools
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium as gym
@@ -38,7 +39,7 @@ BATCH = 32
 SIZES = (4, 150, 150, 2)
 
 
-def best_of(fn, repeat: int = 5, number: int = 50) -> float:
+def best_of(fn: Callable[[], object], repeat: int = 5, number: int = 50) -> float:
     """The fastest mean time of ``number`` calls of ``fn`` over ``repeat`` tries [s]."""
     fn()
     times = []
