@@ -427,8 +427,9 @@ def reproduce_kanna(
         bool, typer.Option(help="Double DQN's target for both algorithms (not the paper's DQN)")
     ] = False,
     n_steps: Annotated[
-        int, typer.Option(min=1, help="n-step returns of the replay updates (1: the paper's)")
-    ] = 1,
+        int | None,
+        typer.Option(min=1, help="n-step returns of the replay updates (20; 1: the paper's)"),
+    ] = None,
     observe_plan: Annotated[
         bool,
         typer.Option(
@@ -453,7 +454,9 @@ def reproduce_kanna(
             include_dqn=dqn,
             seeds=s.seeds if seeds is None else seeds,
             episodes=s.episodes if episodes is None else episodes,
-            dqn=replace(s.dqn, double=double_dqn, n_steps=n_steps),
+            dqn=replace(
+                s.dqn, double=double_dqn, n_steps=s.dqn.n_steps if n_steps is None else n_steps
+            ),
             env=replace(s.env, observe_plan=observe_plan),
         )
         reproduce(out, s, workers=workers, cluster=_cluster(backend, address))

@@ -121,9 +121,9 @@ def test_double_dqn_and_the_plan_are_chosen_from_the_command_line(tmp_path, monk
         res = CliRunner().invoke(app, ["reproduce", "kanna", "--out", str(tmp_path), flag])
         assert res.exit_code == 0, res.output
         assert chosen[-1].dqn.double is double and chosen[-1].dqn.gamma == 0.99
-        assert chosen[-1].env.observe_plan is False and chosen[-1].dqn.n_steps == 1
-    args = ["reproduce", "kanna", "--out", str(tmp_path), "--observe-plan", "--n-steps", "20"]
+        assert chosen[-1].env.observe_plan is False and chosen[-1].dqn.n_steps == 20
+    args = ["reproduce", "kanna", "--out", str(tmp_path), "--observe-plan", "--n-steps", "1"]
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.output
     assert chosen[-1].env.observe_plan is True and chosen[-1].dqn.double is False
-    assert chosen[-1].dqn.n_steps == 20
+    assert chosen[-1].dqn.n_steps == 1

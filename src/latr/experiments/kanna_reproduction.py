@@ -74,7 +74,7 @@ def kanna_latr() -> LATRConfig:
 
 def kanna_dqn() -> DQNSettings:
     """The DQN of both algorithms (module docstring; the reasons in :class:`KannaSettings`)."""
-    return replace(DQNSettings(), gamma=0.99, learning_starts=300)
+    return replace(DQNSettings(), gamma=0.99, learning_starts=300, n_steps=20)
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,12 @@ class KannaSettings:
     """Q-learning of both algorithms (not given for the kanna): the pendulum's network and
     optimiser (150-150 tanh, Adam 1e-3, epsilon 0.2) with gamma 0.99, not 0.95: the verdict comes
     only at a stroke's 60th frame, and 0.95^59 = 0.05 would leave the first frames almost no
-    trace of it (0.99^59 = 0.55). ``learning_starts`` 300 frames: 5 strokes of random actions."""
+    trace of it (0.99^59 = 0.55). ``learning_starts`` 300 frames: 5 strokes of random actions.
+    ``n_steps`` 20: the replay updates bootstrap 20 frames ahead (SB3's n-step returns). The
+    paper's DQN target is one-step; here, with 60 frames of barely changing states between a
+    pull's start and its verdict, the one-step target's values diverged (``max Q(s_0)`` past 20
+    for returns within +-1) and neither learner learned (``docs/results/kanna/one_step``);
+    ``--n-steps 1`` runs it."""
     env: KannaConfig = field(default_factory=KannaConfig)
     """The task (``latr/Kanna-v0``)."""
     person: KannaPerson = field(default_factory=KannaPerson)
