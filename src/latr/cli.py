@@ -85,6 +85,14 @@ ToolBackend = Annotated[
     str, typer.Option(help="sb3 (a pool of processes) | ray (the runs as Ray tasks)")
 ]
 """``--backend`` of the tool reproductions (see :func:`_cluster`)."""
+DemoLabels = Annotated[
+    str,
+    typer.Option(
+        help="the demonstrations' actions: estimator (Algorithm 4) | hidden (an ablation: "
+        "the simulated person's true force changes, which a real person's are not)"
+    ),
+]
+"""``--demo-labels`` of the tool reproductions (checked against ``DEMO_LABELS``)."""
 RayAddress = Annotated[
     str | None, typer.Option(help="--backend ray: a Ray cluster's address (default: local)")
 ]
@@ -98,6 +106,14 @@ def _cluster(backend: str, address: str | None) -> str | None:
     if address is not None and backend != "ray":
         _fail("--address is for --backend ray")
     return (address or "local") if backend == "ray" else None
+
+
+def _check_demo_labels(value: str) -> None:
+    """Refuse a ``--demo-labels`` outside ``DEMO_LABELS``."""
+    from latr.learners.sb3 import DEMO_LABELS
+
+    if value not in DEMO_LABELS:
+        _fail(f"unknown --demo-labels {value!r}; valid: {', '.join(DEMO_LABELS)}")
 
 
 def make_teacher(
@@ -362,13 +378,7 @@ def reproduce_hacksaw(
     n_demo_ini: Annotated[float | None, typer.Option(help="override N_demo_ini (10)")] = None,
     decay_ratio: Annotated[float | None, typer.Option(help="override r_d (2)")] = None,
     dqn: Annotated[bool, typer.Option(help="include the DQN baseline")] = True,
-    demo_labels: Annotated[
-        str,
-        typer.Option(
-            help="the demonstrations' actions: estimator (Algorithm 4) | hidden (an ablation: "
-            "the simulated person's true force changes, which a real person's are not)"
-        ),
-    ] = "estimator",
+    demo_labels: DemoLabels = "estimator",
     backend: ToolBackend = "sb3",
     address: RayAddress = None,
 ) -> None:
@@ -377,7 +387,6 @@ def reproduce_hacksaw(
 
     from latr.envs.tools.hacksaw import REWARDS
     from latr.experiments.hacksaw_reproduction import HacksawSettings, reproduce
-    from latr.learners.sb3 import DEMO_LABELS
 
     _check_out(out)
     judge = reward if reward is not None else "classifier"
@@ -390,8 +399,7 @@ def reproduce_hacksaw(
         "n_demo_ini": n_demo_ini,
         "decay_ratio": decay_ratio,
     }
-    if demo_labels not in DEMO_LABELS:
-        _fail(f"unknown --demo-labels {demo_labels!r}; valid: {', '.join(DEMO_LABELS)}")
+    _check_demo_labels(demo_labels)
     try:  # the settings check themselves (ir >= 0, N_demo_ini >= 0, ...)
         chosen = {k: v for k, v in overrides.items() if v is not None}
         latr = s.latr.with_params(
@@ -436,6 +444,7 @@ def reproduce_kanna(
             help="the press targets and the pull's phase in the state (not the paper's state)"
         ),
     ] = False,
+    demo_labels: DemoLabels = "estimator",
     backend: ToolBackend = "sb3",
     address: RayAddress = None,
 ) -> None:
@@ -445,8 +454,10 @@ def reproduce_kanna(
     from latr.experiments.kanna_reproduction import KannaSettings, reproduce
 
     _check_out(out)
+    _check_demo_labels(demo_labels)
     s = KannaSettings.quick() if quick else KannaSettings()
     try:  # the settings check themselves
+        s = replace(s, latr=s.latr.with_params(demo_labels=demo_labels))
         if ir is not None:
             s = replace(s, latr=s.latr.with_params(improve_threshold=ir))
         s = replace(

@@ -126,4 +126,10 @@ def test_double_dqn_and_the_plan_are_chosen_from_the_command_line(tmp_path, monk
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.output
     assert chosen[-1].env.observe_plan is True and chosen[-1].dqn.double is False
-    assert chosen[-1].dqn.n_steps == 1
+    assert chosen[-1].dqn.n_steps == 1 and chosen[-1].latr.demo_labels == "estimator"
+    args = ["reproduce", "kanna", "--out", str(tmp_path), "--demo-labels", "hidden"]
+    assert CliRunner().invoke(app, args).exit_code == 0
+    assert chosen[-1].latr.demo_labels == "hidden"
+    args = ["reproduce", "kanna", "--out", str(tmp_path), "--demo-labels", "true"]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 2 and "valid: estimator, hidden" in res.output
