@@ -5,8 +5,9 @@ changes joined with ``+``: ``lr1e-4`` (Adam's learning rate 1e-4 instead of 1e-3
 ``target1000`` (target network copied every 1000 frames instead of 100), ``gamma095`` (the
 paper's pendulum gamma 0.95 instead of 0.99), ``double`` (Double DQN's target), ``nstep<N>``
 (N-step returns, ``DQNSettings.n_steps``), ``plan`` or ``observe_plan`` (the state also holds
-the press targets and the pull's phase, ``KannaConfig.observe_plan``) or ``truncated`` (the
-pull's end truncates instead of terminating, as before ``KannaConfig.stroke_end_terminal``);
+the press targets and the pull's phase, ``KannaConfig.observe_plan``), ``truncated`` (the
+pull's end truncates instead of terminating, as before ``KannaConfig.stroke_end_terminal``) or
+``skip002`` (the expert accepts at most 2 % skipping, ``ExpertConfig.max_skip_share``, not 20 %);
 e.g. ``double+nstep20``. One seed (default 0), 400 episodes, no teaching, the SB3 backend: a
 diagnostic of the learner, not a reproduction (3-7 minutes). The logs and summaries quoted in
 ``docs/results/kanna/README.md`` are in ``docs/results/kanna/diagnostic/`` (pulls that end
@@ -35,6 +36,7 @@ def main() -> None:
         "plan": lambda d, e: (d, replace(e, observe_plan=True)),
         "observe_plan": lambda d, e: (d, replace(e, observe_plan=True)),
         "truncated": lambda d, e: (d, replace(e, stroke_end_terminal=False)),
+        "skip002": lambda d, e: (d, replace(e, expert=replace(e.expert, max_skip_share=0.02))),
     }
     for change in name.split("+"):
         if change.startswith("nstep") and change[5:].isdigit():
