@@ -36,10 +36,14 @@ def job(tmp_path_factory):
 
 
 def test_the_shipped_skills_and_their_provenance() -> None:
+    import hashlib
+
     prov = skill_provenance()
     for tool in ("kanna", "hacksaw"):
-        assert package_skill(tool).is_file()
-        assert prov[tool]["taught"] >= 1 and prov[tool]["episodes"] >= 100
+        data = package_skill(tool).read_bytes()
+        assert hashlib.sha256(data).hexdigest() == prov[tool]["sha256"]
+        assert prov[tool]["episodes"] >= 100 and prov[tool]["made_by"]
+    assert prov["hacksaw"]["taught"] >= 1
 
 
 def test_a_small_job_measures_every_part_against_its_target(job) -> None:
@@ -52,8 +56,9 @@ def test_a_small_job_measures_every_part_against_its_target(job) -> None:
     # a part is within tolerance exactly when it has no problems, and flagged otherwise
     for part in (plate, bar):
         assert part["ok"] == (not part["problems"])
-    if m["depth_min_um"] < 15:
-        assert not plate["ok"] and "not all planed" in plate["problems"][0]
+    # the shipped skills meet the parts' tolerances: the plate in its one stroke
+    assert plate["ok"] and bar["ok"], (plate["problems"], bar["problems"])
+    assert 15 <= m["depth_min_um"] and m["depth_max_um"] <= 55 and m["flatness_um"] <= 30
     assert bar["measurements"]["cut_through"] == 1.0
     assert abs(bar["measurements"]["angle_deg"] - 45.0) < 2.0
     assert abs(bar["measurements"]["length_mm"] - 250.0) < 5.0
@@ -119,3 +124,15 @@ def test_a_skill_trained_with_the_plan_in_its_state_gets_it(tmp_path) -> None:
     assert 0 <= load_skill("kanna", tmp_path / "plan.zip", env)(obs) < 25
     with pytest.raises(BookshelfError, match="cannot be used"):
         load_skill("kanna", tmp_path / "plan.zip", KannaEnv(KannaConfig(n_frames=4)))
+
+
+def test_a_part_out_of_tolerance_is_flagged_in_the_report(tmp_path) -> None:
+    # a flatness no stroke gives: the plate is measured, flagged, and the report says so
+    config = BookshelfConfig(
+        plates=1, bars=0, plate=PlateJob(max_strokes=1, attempts=1, flatness=1e-6)
+    )
+    build(tmp_path / "b", config, show_progress=False)
+    (plate,) = json.loads((tmp_path / "b" / "parts.json").read_text())["parts"]
+    assert not plate["ok"] and any("not flat" in p for p in plate["problems"])
+    report = (tmp_path / "b" / "report.md").read_text()
+    assert "FLAGGED" in report and "Not every part is within its tolerance" in report

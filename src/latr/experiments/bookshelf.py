@@ -763,10 +763,13 @@ def report_markdown(summary: dict[str, Any], parts: list[Part], config: Bookshel
         if path is not None:
             lines.append(f"- {tool}: `{path}` (given on the command line).")
         elif info:
-            lines.append(
+            line = (
                 f"- {tool}: `{info.get('source')}`: {info.get('episodes')} episodes of learning "
-                f"with {info.get('taught')} teachings ({info.get('requests')} requests)."
+                f"with {info.get('taught')} teachings ({info.get('requests')} requests)"
             )
+            if info.get("made_by"):
+                line += f", made by `{info['made_by']}`"
+            lines.append(line + (f". Why this skill: {info['why']}." if info.get("why") else "."))
     lines += ["", "## The parts", ""]
     for p in parts:
         lines.append(f"![{p.name}]({p.picture})")
