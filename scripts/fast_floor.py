@@ -4,9 +4,9 @@ Usage: ``python scripts/fast_floor.py [SWEEP_DIR]`` (default ``docs/results/pend
 committed fast-backend sweep, whose runs' ``summary.json`` give the work: gradient updates,
 frames, and one estimator fit per LATR episode). On one torch thread it times
 
-- **update, all runs moving**: :func:`latr.learners.fast.huber_grads` and the fused Adam of
-  the fast backend on ``R`` runs at once (the pendulum's 150-150 tanh network, batch 32), with
-  the target network's forward pass: what one update costs when every run of a batch moves;
+- **update, all runs moving**: the fast backend's update (``FastDQN._update``, as ``latr bench
+  --sweep`` times it) on ``R`` runs at once (the pendulum's 150-150 tanh network, batch 32):
+  what one update costs when every run of a batch moves;
 - **kernels only**: the same products and activations into preallocated tensors (``out=``),
   no gradient clipping, no Adam, no Python between them: the arithmetic's floor;
 - **estimator fit**: one :meth:`latr.core.estimator.ActionEstimator.fit` (50 minibatches) on
@@ -31,7 +31,7 @@ import torch
 
 from latr.core.estimator import ActionEstimator, EstimatorConfig
 from latr.envs import ENV_ID
-from latr.learners.fast import _adam, huber_grads
+from latr.learners.fast import _init_params
 
 CORES = 2
 RUNS = 20
@@ -52,41 +52,19 @@ def best_of(fn: Callable[[], object], repeat: int = 5, number: int = 50) -> floa
 
 
 def network(r: int) -> list[torch.Tensor]:
-    """Weights ``[R, in, out]`` and biases ``[R, 1, out]`` of ``r`` runs."""
-    out = []
-    for i, o in itertools.pairwise(SIZES):
-        out += [torch.randn(r, i, o) * 0.1, torch.randn(r, 1, o) * 0.1]
-    return out
+    """Weights ``[R, in, out]`` and biases ``[R, 1, out]`` of ``r`` runs (the backend's init)."""
+    return _init_params(SIZES, range(r), torch.float32)
 
 
 def update_cost(r: int) -> float:
-    """Seconds per seed-update of the fast backend's update with ``r`` runs moving."""
-    params, target = network(r), network(r)
-    m = [torch.zeros_like(p) for p in params]
-    v = [torch.zeros_like(p) for p in params]
-    obs, nxt = torch.randn(r, BATCH, SIZES[0]), torch.randn(r, BATCH, SIZES[0])
-    actions = torch.randint(0, SIZES[-1], (r, BATCH))
-    rewards, dones = torch.zeros(r, BATCH), torch.zeros(r, BATCH)
-    step = [torch.tensor(1.0) for _ in params]
+    """Seconds per seed-update of the fast backend's update with ``r`` runs moving.
 
-    def once() -> None:
-        with torch.no_grad():
-            h = nxt
-            for i in range(len(target) // 2):
-                h = torch.baddbmm(target[2 * i + 1], h, target[2 * i])
-                if i < len(target) // 2 - 1:
-                    h = torch.tanh(h)
-            backup = rewards + (1.0 - dones) * 0.95 * h.max(dim=2).values
-            grads = huber_grads(params, obs, actions, backup)
-            norms = torch.stack([torch.linalg.vector_norm(g.flatten(1), dim=1) for g in grads])
-            coef = (10.0 / (torch.linalg.vector_norm(norms, dim=0) + 1e-6)).clamp(max=1.0)
-            for g in grads:
-                g.mul_(coef.view((-1,) + (1,) * (g.dim() - 1)))
-            for s in step:
-                s.add_(1.0)
-            _adam(params, grads, m, v, step, 1e-3)
+    ``FastDQN._update`` on replay minibatches, as ``latr bench --sweep`` times it.
+    """
+    from latr.experiments.sweep_bench import SweepBenchConfig, _fast
 
-    return best_of(once) / r
+    row = _fast(SweepBenchConfig(updates=300), r)
+    return 1.0 / row[-1]
 
 
 def kernel_cost(r: int) -> float:
