@@ -86,14 +86,27 @@ def test_a_resume_redoes_nothing_and_refuses_other_settings(swept, tiny) -> None
     assert (shape.episodes, shape.seeds, shape.smooth) == (5, 1, 2)
 
 
-def test_the_committed_sweep_still_resumes() -> None:
-    """The settings of ``docs/results/kanna`` are what ``KannaSettings()`` writes."""
+@pytest.mark.parametrize(
+    ("sweep_dir", "dqn_changes"),
+    [("", {}), ("one_step", {"n_steps": 1}), ("double_dqn", {"n_steps": 1, "double": True})],
+)
+def test_the_committed_sweeps_still_resume(sweep_dir, dqn_changes) -> None:
+    """Each committed sweep's settings are what its command writes.
+
+    ``docs/results/kanna``: ``KannaSettings()``; ``one_step/`` and ``double_dqn/``: with
+    ``--n-steps 1`` (and ``--double-dqn``).
+    """
+    from dataclasses import replace
     from pathlib import Path
 
     from latr.experiments import sweep
 
-    committed = Path(__file__).parents[2] / "docs" / "results" / "kanna" / "settings.json"
-    wanted = {"experiment": "kanna", **KannaSettings().to_dict()}
+    committed = (
+        Path(__file__).parents[2] / "docs" / "results" / "kanna" / sweep_dir / "settings.json"
+    )
+    s = KannaSettings()
+    s = replace(s, dqn=replace(s.dqn, **dqn_changes))
+    wanted = {"experiment": "kanna", **s.to_dict()}
     wanted["warmup_actions"] = sweep.WARMUP_ACTIONS
     assert json.loads(committed.read_text()) == json.loads(json.dumps(wanted))
 
