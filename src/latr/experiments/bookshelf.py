@@ -14,10 +14,14 @@ Choices (all in :class:`BookshelfConfig`):
   (paper Fig. 13 (B), Fig. 14 (a): "shaves and cuts off edge of wooden plate"): the sawn surface
   of the edge shaved off over ``PlateJob.stretch`` (80 mm, what one pull covers at full speed)
   by a finishing shaving, every 5 mm bin of the stretch planed ``PlateJob.depth`` ± ``tolerance``
-  (35 ± 20 um) deep. Strokes go on until every bin is within the band (a stroke that skipped
-  leaves bins that a later one shaves); a bin dug in deeper than the band puts the plate out
-  of tolerance (wood cannot be put back): it is reported and retried on a new board, up to
-  ``attempts``. **Not a 0.5 mm chamfer**, measured: the kanna's 270 mm sole rides on the
+  (35 ± 20 um) deep. Strokes go on until every bin is within the band, at most
+  ``max_strokes``; a bin dug in deeper than the band puts the plate out of tolerance (wood
+  cannot be put back): it is reported and retried on a new board, up to ``attempts``. A bin
+  that a stroke skipped is not reliably shaved by the next (measured: with a skill that skips
+  on 15 % of the pull a bin stayed at 6 um over 8 strokes, the stroke shifted along the board or
+  not, ``scripts/kanna_skill_check.py``): the job needs a skill that does not skip, and the
+  shipped kanna skill is one (``latr/data/skills/skills.json`` says how it was made).
+  **Not a 0.5 mm chamfer**, measured: the kanna's 270 mm sole rides on the
   highest points under it, so a second pass over the same 80-95 mm of a longer edge does not cut
   (the blade's 40 um protrusion is used up against the unplaned rest), and the robot's pull
   does not cover a 320 mm edge at cutting speed (12 cm pulls at three positions along the
