@@ -1,3 +1,4 @@
+import dataclasses
 import errno
 import io
 import os
@@ -55,6 +56,42 @@ def test_ring_overwrites_oldest():
     buf.add(_demo(200, 12))  # larger than capacity: keeps its last 5
     assert sorted(buf.observations[:, 0]) == [207, 208, 209, 210, 211]
     assert buf.n_demonstrations == 3
+
+
+def test_n_step_returns_stay_within_each_demonstration():
+    buf = DemonstrationBuffer(6, (2,), (1,), np.int64)
+    buf.add(_demo(0, 3))  # rows 0-2: rewards 0 0 1, truncated at row 2
+    ended = dataclasses.replace(
+        _demo(10, 4),
+        rewards=np.array([1, 2, 3, 4], np.float32),
+        terminated=np.array([0, 1, 0, 0], bool),  # terminated at its 2nd frame
+        truncated=np.zeros(4, bool),
+    )
+    buf.add(ended)  # rows 3, 4, 5, 0: overwrites row 0 (the oldest), so rows 1, 2, 3, 4, 5, 0
+    g = 0.5
+    one, d1 = buf.get_n_step(np.arange(6), 1, g)
+    plain = buf.get(np.arange(6))
+    for a, b in zip(one, plain, strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(d1, np.full(6, g))
+    batch, disc = buf.get_n_step(np.array([1, 2, 3, 4, 5, 0]), 3, g)
+    # row 1 (state 1): 0 + g * 1, then the truncation ends it: bootstrap from state 3, g^2
+    # row 2 (state 2): 1, truncated: g^1; row 3 (state 10): 1 + g * 2, terminated at row 4
+    # row 5 (state 12): 3 + g * 4, the newest row ends the window (state 13 is not stored)
+    np.testing.assert_allclose(batch.rewards, [0.5, 1.0, 2.0, 2.0, 5.0, 4.0])
+    np.testing.assert_allclose(disc, [g**2, g, g**2, g, g**2, g])
+    np.testing.assert_array_equal(batch.next_observations[:, 0], [3, 3, 12, 12, 14, 14])
+    np.testing.assert_array_equal(batch.terminated, [0, 0, 1, 1, 0, 0])
+    np.testing.assert_array_equal(batch.truncated, [1, 1, 0, 0, 0, 0])
+    np.testing.assert_array_equal(batch.observations[:, 0], [1, 2, 10, 11, 12, 13])
+    # a demonstration that ends without an episode end: the next one's first state breaks it
+    cut = DemonstrationBuffer(8, (2,), (1,), np.int64)
+    cut.add(dataclasses.replace(_demo(0, 2), truncated=np.zeros(2, bool)))
+    cut.add(_demo(50, 2))
+    batch, disc = cut.get_n_step(np.array([1]), 3, g)
+    assert batch.rewards[0] == 1.0 and disc[0] == g and batch.next_observations[0, 0] == 2
+    with pytest.raises(ValueError, match="n_steps"):
+        cut.get_n_step(np.array([0]), 0, g)
 
 
 def test_save_load_round_trip(tmp_path):

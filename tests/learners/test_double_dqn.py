@@ -76,7 +76,7 @@ def test_latr_extends_it_and_the_settings_choose_it():
     assert type(build_model(spec, gym.make(ENV_ID), None)).__name__ == "DQN"
 
 
-def test_n_step_returns_for_the_replay_and_one_step_updates_from_d_demo(monkeypatch):
+def test_n_step_returns_for_the_replay_and_for_d_demo(monkeypatch):
     from latr.experiments.fast_sweep import dqn_params
     from latr.learners.errors import LATRError
 
@@ -98,15 +98,19 @@ def test_n_step_returns_for_the_replay_and_one_step_updates_from_d_demo(monkeypa
         teacher=teacher,
         **small_dqn_kwargs(n_steps=5),
     )
-    seen = []
-    real_loss = double_dqn.functional.smooth_l1_loss
+    demo_batches = []
+    sample = _DemoSampler.sample
 
-    def loss(q, backup):
-        seen.append(type(model.replay_buffer).__name__)
-        return real_loss(q, backup)
+    def recorded(self, batch_size, env=None):
+        demo_batches.append(sample(self, batch_size, env))
+        return demo_batches[-1]
 
-    monkeypatch.setattr(double_dqn.functional, "smooth_l1_loss", loss)
+    monkeypatch.setattr(_DemoSampler, "sample", recorded)
     learn_episodes(model, 6)
-    # the D_demo sampler gives no discounts: its single-frame rows bootstrap with gamma
-    assert model.latr.demo_updates > 0 and "_DemoSampler" in seen
+    assert model.latr.demo_updates > 0 and demo_batches
+    # the updates from D_demo bootstrap 5 frames ahead too, within each demonstration
+    discounts = torch.cat([b.discounts for b in demo_batches])
+    assert torch.isclose(discounts, torch.tensor(model.gamma**5)).float().mean() > 0.5
+    assert (discounts <= model.gamma + 1e-6).all()
+    # a one-step learner's D_demo rows carry no discounts (SB3 applies gamma)
     assert _DemoSampler(model.latr, model.device).sample(4).discounts is None

@@ -182,6 +182,53 @@ class DemonstrationBuffer:
             self.truncated[idx],
         )
 
+    def get_n_step(
+        self, idx: np.ndarray, n_steps: int, gamma: float
+    ) -> tuple[DemoTransitions, np.ndarray]:
+        """Rows ``idx`` with ``n_steps``-step returns over their demonstration's next frames.
+
+        Row i's reward becomes ``sum_k gamma^k r_(i+k)`` over up to ``n_steps`` frames, stopping
+        after a frame that ended the episode (terminated or truncated), at the newest row, or
+        where the next row does not continue the frame (its state is not this frame's next
+        state: another demonstration); its next state, ``terminated`` and ``truncated`` are the
+        last frame's. As SB3's ``NStepReplayBuffer`` does for the replay.
+
+        Returns:
+            the transitions and each row's discount of the bootstrapped value, ``gamma^m``
+            for the ``m`` frames summed, ``float32 [B]``.
+        """
+        if isinstance(n_steps, bool) or int(n_steps) < 1:
+            raise ValueError(f"n_steps must be >= 1, got {n_steps!r}")
+        idx = np.asarray(idx, dtype=np.int64)
+        size, cap = len(self), self.capacity
+        oldest = self.pos if self.full else 0
+        age = (idx - oldest) % cap  # place of each row in the order of insertion
+        rewards = np.zeros(len(idx), dtype=np.float64)
+        discount = np.ones(len(idx), dtype=np.float64)
+        last = idx.copy()
+        going = np.ones(len(idx), dtype=bool)
+        for k in range(int(n_steps)):
+            rows = (idx + k) % cap
+            if k:
+                going &= age + k < size
+                going &= np.all(
+                    self.observations[rows] == self.next_observations[last],
+                    axis=tuple(range(1, self.observations.ndim)),
+                )
+            rewards[going] += discount[going] * self.rewards[rows[going]]
+            discount[going] *= gamma
+            last[going] = rows[going]
+            going &= (self.terminated[rows] == 0) & (self.truncated[rows] == 0)
+        batch = DemoTransitions(
+            self.observations[idx],
+            self.actions[idx],
+            self.next_observations[last],
+            rewards.astype(np.float32),
+            self.terminated[last],
+            self.truncated[last],
+        )
+        return batch, discount.astype(np.float32)
+
     def label_accuracy(self) -> float | None:
         """Discrete actions: fraction of estimated actions equal to the hidden true ones.
 

@@ -551,6 +551,19 @@ class LATRLoop:
         """A minibatch of D_demo drawn with LATR's generator (Algorithm 3, line 5)."""
         return self.demo_buffer.sample(batch_size, self.rng)
 
+    def sample_demo_n_step(
+        self, batch_size: int, n_steps: int, gamma: float
+    ) -> tuple[DemoTransitions, np.ndarray]:
+        """:meth:`sample_demo`'s rows (the same draw) with ``n_steps``-step returns.
+
+        For a learner whose replay updates use n-step returns: its updates from D_demo then
+        use them too, over each demonstration's frames
+        (:meth:`~latr.core.demo_buffer.DemonstrationBuffer.get_n_step`); returns the batch and
+        each row's discount.
+        """
+        rows = self.demo_buffer.sample_rows(batch_size, self.rng)
+        return self.demo_buffer.get_n_step(rows, n_steps, gamma)
+
     def count_demo_updates(self, n: int) -> None:
         """Record ``n`` demonstration updates made in this episode."""
         self.demo_updates += n

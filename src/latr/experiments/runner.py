@@ -100,9 +100,10 @@ class DQNSettings:
         double: Double DQN's target (:class:`latr.learners.double_dqn.DoubleDQN`; not the
             paper's, which used DQN): the online network picks the next action, the target
             network values it.
-        n_steps: the replay updates' target bootstraps after this many frames (SB3's n-step
-            returns, ``NStepReplayBuffer``); 1: the paper's one-step target. The updates from
-            D_demo stay one-step (its transitions are single frames).
+        n_steps: the updates' target bootstraps after this many frames (SB3's n-step
+            returns, ``NStepReplayBuffer``); 1: the paper's one-step target. LATR's updates
+            from D_demo use the same n over each demonstration's frames
+            (``DemonstrationBuffer.get_n_step``).
     """
 
     net_arch: tuple[int, ...] = (150, 150)

@@ -207,14 +207,27 @@ STATE_FORMAT = 2
 
 
 class _DemoSampler:
-    """Lets the algorithm's ``train`` sample the demonstration buffer like its replay buffer."""
+    """Lets the algorithm's ``train`` sample the demonstration buffer like its replay buffer.
 
-    def __init__(self, state: LATRState, device: torch.device) -> None:
+    With ``n_steps`` > 1 (a learner with n-step replay, SB3's ``NStepReplayBuffer``) the rows
+    get n-step returns over their demonstration's frames and their discounts, as the replay's
+    do.
+    """
+
+    def __init__(
+        self, state: LATRState, device: torch.device, n_steps: int = 1, gamma: float = 0.99
+    ) -> None:
         self.state = state
         self.device = device
+        self.n_steps = n_steps
+        self.gamma = gamma
 
     def sample(self, batch_size: int, env: VecNormalize | None = None) -> ReplayBufferSamples:
-        b = self.state.sample_demo(batch_size)
+        discounts = None
+        if self.n_steps > 1:
+            b, discounts = self.state.sample_demo_n_step(batch_size, self.n_steps, self.gamma)
+        else:
+            b = self.state.sample_demo(batch_size)
         obs, next_obs, rewards = b.observations, b.next_observations, b.rewards
         if env is not None:
             obs = np.asarray(env.normalize_obs(obs))
@@ -231,6 +244,7 @@ class _DemoSampler:
             # no bootstrapping only at a real terminal state; time-outs bootstrap as in SB3
             dones=t(b.terminated.reshape(-1, 1)),
             rewards=t(rewards.reshape(-1, 1)),
+            discounts=None if discounts is None else t(discounts.reshape(-1, 1)),
         )
 
 
@@ -319,7 +333,10 @@ class LATRMixin(OffPolicyAlgorithm):
         values = self.logger.name_to_value
         own = {k: values[k] for k in ("train/loss", "train/n_updates") if k in values}
         replay = self.replay_buffer
-        self.replay_buffer = _DemoSampler(latr, self.device)  # type: ignore[assignment]
+        n_steps = int(getattr(self, "n_steps", 1))
+        self.replay_buffer = _DemoSampler(  # type: ignore[assignment]
+            latr, self.device, n_steps, float(getattr(self, "gamma", 0.99))
+        )
         try:
             super().train(gradient_steps=n, batch_size=batch_size)
         finally:
