@@ -17,10 +17,10 @@ Choices (all in :class:`BookshelfConfig`):
   (35 ± 20 um) deep. Strokes go on until every bin is within the band, at most
   ``max_strokes``; a bin dug in deeper than the band puts the plate out of tolerance (wood
   cannot be put back): it is reported and retried on a new board, up to ``attempts``. A bin
-  that a stroke skipped is not reliably shaved by the next (measured: with a skill that skips
-  on 15 % of the pull a bin stayed at 6 um over 8 strokes, the stroke shifted along the board or
-  not, ``scripts/kanna_skill_check.py``): the job needs a skill that does not skip, and the
-  shipped kanna skill is one (``latr/data/skills/skills.json`` says how it was made).
+  that a stroke skipped is not reliably shaved by the next (measured: with skills that skip on
+  15-26 % of the pull, bins stayed unplaned over 8 strokes, ``scripts/kanna_skill_check.py``):
+  the job needs a skill that does not skip, and the shipped kanna skill is one
+  (``latr/data/skills/skills.json`` says how it was made and chosen).
   **Not a 0.5 mm chamfer**, measured: the kanna's 270 mm sole rides on the
   highest points under it, so a second pass over the same 80-95 mm of a longer edge does not cut
   (the blade's 40 um protrusion is used up against the unplaned rest), and the robot's pull
