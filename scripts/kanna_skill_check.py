@@ -15,14 +15,12 @@ The numbers quoted in ``docs/results/kanna/README.md``'s section on the bookshel
 """
 
 import argparse
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from latr.envs.tools.kanna import KannaConfig, KannaEnv, stroke_plan
-from latr.experiments.bookshelf import PlateJob, Shop, load_skill
-from latr.robot.processes.planer import PlanerConfig
+from latr.experiments.bookshelf import PlateJob, Shop, load_skill, plate_config
 from latr.teachers.kinesthetic_kanna import KannaTeacher
 
 
@@ -46,10 +44,8 @@ def greedy_stroke(model: str | None) -> None:
 def plate(model: str | None, shifts_mm: list[float]) -> None:
     """Part 2: the plate job, stroke after stroke."""
     job = PlateJob()
-    base = PlanerConfig()
-    center = tuple(float(c + o) for c, o in zip(base.board_center, job.offset, strict=True))
-    planer = replace(base, board_center=center, fit_scene=True)  # type: ignore[arg-type]
-    config = KannaConfig(planer=planer, keep_board=True)
+    config = plate_config(job)
+    planer = config.planer
     env = KannaEnv(config)
     act = load_skill("kanna", model, env)
     x = env.kanna.bin_x

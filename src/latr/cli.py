@@ -436,7 +436,7 @@ def reproduce_kanna(
     ] = False,
     n_steps: Annotated[
         int | None,
-        typer.Option(min=1, help="n-step returns of the replay updates (20; 1: the paper's)"),
+        typer.Option(min=1, help="n-step returns of the updates (20; 1: the paper's)"),
     ] = None,
     observe_plan: Annotated[
         bool,

@@ -405,6 +405,20 @@ def plane_plate(
     return _with_attempts(name, job.attempts, "board", once, progress)
 
 
+def plate_config(job: PlateJob, observe_plan: bool = False) -> Any:
+    """The kanna environment's ``KannaConfig`` for a plate.
+
+    The scene's board moved by ``job.offset`` and kept from stroke to stroke.
+    """
+    from latr.envs.tools.kanna import KannaConfig
+    from latr.robot.processes.planer import PlanerConfig
+
+    base = PlanerConfig()
+    center = tuple(float(c + o) for c, o in zip(base.board_center, job.offset, strict=True))
+    planer = replace(base, board_center=center, fit_scene=True)  # type: ignore[arg-type]
+    return KannaConfig(planer=planer, keep_board=True, observe_plan=observe_plan)
+
+
 def _plane_once(
     name: str,
     job: PlateJob,
@@ -414,17 +428,11 @@ def _plane_once(
     progress: Progress,
     attempt: int,
 ) -> Part:
-    from latr.envs.tools.kanna import KannaConfig, KannaEnv, stroke_plan
+    from latr.envs.tools.kanna import KannaEnv, stroke_plan
     from latr.robot.motion import MotionError
-    from latr.robot.processes.planer import PlanerConfig
 
-    base = PlanerConfig()
-    center = tuple(float(c + o) for c, o in zip(base.board_center, job.offset, strict=True))
-    planer = replace(base, board_center=center, fit_scene=True)  # type: ignore[arg-type]
-    config = KannaConfig(
-        planer=planer, keep_board=True, observe_plan=skill_observes_plan("kanna", skill_path)
-    )
-    top0 = planer.board_top
+    config = plate_config(job, skill_observes_plan("kanna", skill_path))
+    top0 = config.planer.board_top
     try:
         plan = stroke_plan(config.stroke, config.sim.scene, top0, job.offset[:2])
     except MotionError as err:

@@ -96,7 +96,8 @@ class KannaSettings:
     optimiser (150-150 tanh, Adam 1e-3, epsilon 0.2) with gamma 0.99, not 0.95: the verdict comes
     only at a stroke's 60th frame, and 0.95^59 = 0.05 would leave the first frames almost no
     trace of it (0.99^59 = 0.55). ``learning_starts`` 300 frames: 5 strokes of random actions.
-    ``n_steps`` 20: the replay updates bootstrap 20 frames ahead (SB3's n-step returns). The
+    ``n_steps`` 20: the updates, from the replay and from D_demo, bootstrap 20 frames ahead
+    (SB3's n-step returns). The
     paper's DQN target is one-step; here, with 60 frames of barely changing states between a
     pull's start and its verdict, the one-step target's values diverged (``max Q(s_0)`` past 20
     for returns within +-1) and neither learner learned (``docs/results/kanna/one_step``);

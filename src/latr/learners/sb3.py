@@ -215,7 +215,7 @@ class _DemoSampler:
     """
 
     def __init__(
-        self, state: LATRState, device: torch.device, n_steps: int = 1, gamma: float = 0.99
+        self, state: LATRState, device: torch.device, n_steps: int = 1, gamma: float = 1.0
     ) -> None:
         self.state = state
         self.device = device
@@ -333,9 +333,8 @@ class LATRMixin(OffPolicyAlgorithm):
         values = self.logger.name_to_value
         own = {k: values[k] for k in ("train/loss", "train/n_updates") if k in values}
         replay = self.replay_buffer
-        n_steps = int(getattr(self, "n_steps", 1))
         self.replay_buffer = _DemoSampler(  # type: ignore[assignment]
-            latr, self.device, n_steps, float(getattr(self, "gamma", 0.99))
+            latr, self.device, self.n_steps, self.gamma
         )
         try:
             super().train(gradient_steps=n, batch_size=batch_size)

@@ -495,7 +495,7 @@ class ToolEnv(gym.Env[np.ndarray, np.int64], Generic[C]):
         self._frame_index += 1
         self._history = np.roll(self._history, -1, axis=0)
         self._history[-1] = self._features(obs)
-        if self._teaching:
+        if self._teaching and self.config.observe_plan:
             # the controller tracks F_def: the state's offsets (observe_plan) read the measured
             # deviation from it, the offset the learner would have commanded for that press
             fdef = self._fdef_tool(float(self.sim.data.time))[:, self._component]
